@@ -17,7 +17,7 @@ from ..transcription.linearize import Linearization, Reference
 from ..transcription.scaling import Scaling
 from .subproblem import Subproblem
 
-__all__ = ["static_values", "iteration_values", "scaled_reference", "scaled_dynamics"]
+__all__ = ["scaled_bounds", "static_values", "iteration_values", "scaled_reference", "scaled_dynamics"]
 
 
 def scaled_reference(sc: Scaling, ref: Reference) -> tuple[np.ndarray, np.ndarray, float]:
@@ -25,17 +25,30 @@ def scaled_reference(sc: Scaling, ref: Reference) -> tuple[np.ndarray, np.ndarra
     return sc.scale_x(ref.X), sc.scale_u(ref.U), sc.scale_tf(ref.tf)
 
 
-def static_values(sub: Subproblem, spec: ProblemSpec, sc: Scaling) -> dict:
-    """Values that change only with the spec's numbers: bounds, conditions, linear rows."""
-    N = sub.N
-    vals: dict[str, object] = {}
+def scaled_bounds(spec: ProblemSpec, sc: Scaling) -> dict[str, np.ndarray | float]:
+    """Scaled bounds ``x_lo, x_hi (n,)``, ``u_lo, u_hi (m,)``, ``tf_lo, tf_hi`` (+-inf
+    where a side is unbounded)."""
+    out: dict[str, np.ndarray | float] = {}
     for var, kind, scale, off in (("x", "state", sc.x_scale, sc.x_offset),
                                   ("u", "control", sc.u_scale, sc.u_offset)):
         for side, attr in (("lo", "lower"), ("hi", "upper")):
-            idx = sub._idx[f"{var}_{side}"]
+            out[f"{var}_{side}"] = (spec.vectors(attr, kind) - off) / scale
+    ft = spec.final_time
+    out["tf_lo"], out["tf_hi"] = sc.scale_tf(ft.lower), sc.scale_tf(ft.upper)
+    return out
+
+
+def static_values(sub: Subproblem, spec: ProblemSpec, sc: Scaling) -> dict:
+    """Values that change only with the spec's numbers: conditions, linear rows (and,
+    with a 2-norm trust region, the bounds)."""
+    N = sub.N
+    vals: dict[str, object] = {}
+    if sub.trust_region_norm != "inf":
+        bounds = scaled_bounds(spec, sc)
+        for tag in ("x_lo", "x_hi", "u_lo", "u_hi"):
+            idx = sub._idx[tag]
             if idx.size:
-                lim = (spec.vectors(attr, kind)[idx] - off[idx]) / scale[idx]
-                vals[f"{var}_{side}"] = np.broadcast_to(lim, (N, idx.size)).copy()
+                vals[tag] = np.broadcast_to(bounds[tag][idx], (N, idx.size)).copy()
     for which in ("initial", "final"):
         lo, hi = spec.boundary_arrays(which)
         for tag, arr in ((f"{which}_eq", lo), (f"{which}_lo", lo), (f"{which}_hi", hi)):
@@ -45,7 +58,7 @@ def static_values(sub: Subproblem, spec: ProblemSpec, sc: Scaling) -> dict:
     ft = spec.final_time
     if ft.fixed:
         vals["tf_eq"] = sc.scale_tf(ft.lower)
-    else:
+    elif sub.trust_region_norm != "inf":
         vals["tf_lo"], vals["tf_hi"] = sc.scale_tf(ft.lower), sc.scale_tf(ft.upper)
     names = spec.state_names + spec.control_names
     zs, zo = sc.z_scale, sc.z_offset
@@ -79,42 +92,58 @@ def scaled_dynamics(sc: Scaling, disc) -> tuple[np.ndarray, np.ndarray]:
 def iteration_values(sub: Subproblem, sc: Scaling, ref: Reference, lin: Linearization,
                      radius: float, w_virtual: float, w_buffer: float,
                      w_proximal: float, state_radius_factor: float,
-                     hess_chol: np.ndarray) -> dict:
+                     hess_chol: np.ndarray, bounds: dict) -> dict:
     """Values that change every iteration: dynamics, constraint rows, cost, trust region.
 
-    ``hess_chol (K, d, d)`` are the Cholesky factors of the quasi-Newton blocks.
+    ``hess_chol (K, d, d)`` are the Cholesky factors of the quasi-Newton blocks,
+    ``bounds`` the :func:`scaled_bounds` of the spec.
     """
     M, chat = scaled_dynamics(sc, lin.disc)
     K, n = chat.shape
     pt = sc.tf_scale
     Xh, Uh, tfh = scaled_reference(sc, ref)
     Zh = np.hstack([Xh, Uh])
+    Wh = np.hstack([Xh[:-1], Uh[:-1], Uh[1:], np.full((K, 1), tfh)])
+    Ct = np.swapaxes(hess_chol, 1, 2)  # C_k'
     zs = sc.z_scale
     vals = {
-        "M": M.reshape(K, n * sub.d),
-        "hess_chol": np.swapaxes(hess_chol, 1, 2).reshape(K, sub.d * sub.d),
+        "M": M,
+        "hess": Ct,
+        "hess_ref": np.einsum("kij,kj->ki", Ct, Wh),
         "c": chat,
         "x_ref": Xh,
         "u_ref": Uh,
         "tf_ref": tfh,
-        "radius": radius,
-        "radius_states": state_radius_factor * radius,
         "c_z": lin.cost_grad_z * zs,
         "c_tf": lin.cost_grad_tf * pt,
         "w_virtual": w_virtual,
         "w_buffer": w_buffer,
-        "w_proximal": w_proximal,
     }
-    for i in range(lin.g.shape[0]):
-        Gh = lin.G[i] * zs
-        vals[f"pc{i}_G"] = Gh
-        vals[f"pc{i}_g0"] = lin.g[i] - np.einsum("kj,kj->k", Gh, Zh)
+    rx = state_radius_factor * radius
+    if sub.trust_region_norm == "inf":
+        # bounds intersected with the box trust region (the reference is within bounds)
+        vals["x_lo"] = np.maximum(bounds["x_lo"], Xh - rx)
+        vals["x_hi"] = np.minimum(bounds["x_hi"], Xh + rx)
+        vals["u_lo"] = np.maximum(bounds["u_lo"], Uh - radius)
+        vals["u_hi"] = np.minimum(bounds["u_hi"], Uh + radius)
+        if "tf_lo" in sub.P:
+            vals["tf_lo"] = max(bounds["tf_lo"], tfh - radius)
+            vals["tf_hi"] = min(bounds["tf_hi"], tfh + radius)
+    else:
+        vals["radius"], vals["radius_states"] = radius, rx
+    if sub.proximal:
+        sw = float(np.sqrt(w_proximal))
+        vals.update(prox_w=sw, prox_ref=sw * Zh, prox_tf=sw * tfh)
+    if sub.q:
+        Gh = np.swapaxes(lin.G, 0, 1) * zs  # (N, q, n + m)
+        vals["pc_G"] = Gh
+        vals["pc_g0"] = lin.g.T - np.einsum("kij,kj->ki", Gh, Zh)
     if sub.P_int:
         um = sc.u_scale
         ws = np.concatenate([sc.x_scale, um, um, [pt]])
-        Wh = np.hstack([Xh[:-1], Uh[:-1], Uh[1:], np.full((K, 1), tfh)])
-        for i in range(lin.g.shape[0]):
-            Gh = lin.G_int[i] * ws  # (K, P, d)
-            vals[f"pci{i}_G"] = Gh.reshape(K, -1)
-            vals[f"pci{i}_g0"] = lin.g_int[i] - np.einsum("kpj,kj->kp", Gh, Wh)
+        q, _, npt, d = lin.G_int.shape
+        Gh = np.swapaxes(lin.G_int * ws, 0, 1).reshape(K, q * npt, d)  # rows (side, point)
+        vals["pci_G"] = Gh
+        vals["pci_g0"] = (np.swapaxes(lin.g_int, 0, 1).reshape(K, q * npt)
+                          - np.einsum("kij,kj->ki", Gh, Wh))
     return vals

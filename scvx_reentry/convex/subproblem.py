@@ -3,15 +3,19 @@
 In scaled variables (hats dropped) with ``z_k = [x_k, u_k]`` and ``w_k = [x_k, u_k, u_{k+1}, t_f]``:
 
     minimize    c_z . Z + c_tf t_f  +  w_virtual sum |nu|  +  w_buffer sum s
-                + w_proximal (||Z - Zref||^2 + (t_f - tfref)^2)
+                + 1/2 sum_k ||C_k' (w_k - w_ref,k)||^2                 (quasi-Newton)
+                + w_proximal (||Z - Zref||^2 + (t_f - tfref)^2)       (optional)
     subject to  x_{k+1} = M_k w_k + c_k + nu_k                  k = 0..N-2  (dynamics)
-                lo <= x_k <= hi, lo <= u_k <= hi                 (bounds, exact)
+                max(lo, ref - r) <= z_k <= min(hi, ref + r)      (bounds and box trust
+                                                                  region, one row pair)
                 x_0, x_{N-1} fixed or in intervals; t_f fixed or in bounds
                 a . z_k within [lo, hi]                          (linear path constraints)
                 g_j + G_j (z_k - zref_k) <= s_kj, s >= 0         (linearized nonconvex)
-                |u_k - uref_k| <= r, |t_f - tfref| <= r,
-                |x_k - xref_k| <= r_x = state_radius_factor * r     (trust region)
 
+The trust radius is ``r`` for controls and t_f and ``state_radius_factor * r`` for states;
+with ``trust_region_norm="2"`` it is a per-node 2-norm ball instead of the box.
+The per-interval blocks (``M_k``, ``C_k'``, interior constraint rows) are sparse
+block-diagonal Parameters (:class:`BlockParameter`).
 Every family is one vectorized expression; every number is a ``cvxpy.Parameter``, so the
 problem is compiled once (DPP, asserted) and each SCvx iteration only assigns values.
 Compiled problems are cached by structure: another heat limit, vehicle or entry angle of
@@ -21,6 +25,7 @@ the same structure reuses the compiled problem.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 from enum import Enum
 
@@ -64,6 +69,37 @@ class SubproblemResult:
     iterations: int = 0
 
 
+class BlockParameter:
+    """A sparse ``cp.Parameter`` with K blocks ``A_k (a, b)`` on its block diagonal.
+
+    ``apply(V)`` is the ``(K, a)`` expression of the rows ``A_k V[k]`` of a ``(K, b)``
+    expression. The compile time grows with the parameter entries that multiply
+    variables and with every operation applied to them: one dense ``(K, a b)`` Parameter
+    expanded through ``multiply`` and selection-matrix products made the first (DPP)
+    compile take 6.5 s at N = 100 (23 s at N = 200); one block-diagonal sparse Parameter
+    times the stacked rows takes 0.2 s (0.5 s).
+    """
+
+    def __init__(self, name: str, K: int, a: int, b: int):
+        self.K, self.a, self.b = K, a, b
+        ii, jj = np.nonzero(np.ones((a, b), bool))  # row-major: canonical COO order
+        k = np.repeat(np.arange(K), a * b)
+        self.rows = k * a + np.tile(ii, K)
+        self.cols = k * b + np.tile(jj, K)
+        self.shape = (K * a, K * b)
+        self.param = cp.Parameter(self.shape, name=name, sparsity=(self.rows, self.cols))
+
+    def apply(self, V) -> cp.Expression:
+        """``(K, a)`` expression of the rows ``A_k V[k]`` of a ``(K, b)`` expression."""
+        return cp.reshape(self.param @ cp.vec(V, order="C"), (self.K, self.a), order="C")
+
+    def assign(self, blocks: np.ndarray) -> None:
+        """Set the value from dense blocks ``(K, a, b)``."""
+        self.param.value_sparse = sp.coo_array(
+            (np.ascontiguousarray(blocks, dtype=float).ravel(), (self.rows, self.cols)),
+            shape=self.shape)
+
+
 class Subproblem:
     """Parametrized convex subproblem of a problem structure on an N-node grid.
 
@@ -74,14 +110,22 @@ class Subproblem:
     N : int
         Number of nodes.
     trust_region_norm : {"inf", "2"}
-        Box trust region on every scaled variable, or a per-node 2-norm ball.
+        Box trust region on every scaled variable (merged with the bounds into one pair
+        of rows per variable), or a per-node 2-norm ball.
     interior_points : int
         Points ``P`` inside every interval where each path constraint is also imposed,
         linearized in the interval's ``w_k`` (buffers ``s_int (K, q P)``).
+    proximal : bool
+        Include the proximal term ``w_proximal ||z - z_ref||^2``.
+
+    Notes
+    -----
+    Parameters are set by name through :meth:`set_parameters`; the block-diagonal
+    families (``M``, ``hess``, ``pc_G``, ``pci_G``) take dense blocks ``(K, a, b)``.
     """
 
     def __init__(self, spec: ProblemSpec, N: int, trust_region_norm: str = "inf",
-                 interior_points: int = 0):
+                 interior_points: int = 0, proximal: bool = True):
         t0 = time.perf_counter()
         n, m, K = spec.n, spec.m, N - 1
         d = n + 2 * m + 1
@@ -93,37 +137,51 @@ class Subproblem:
         tf = cp.Variable(name="tf")
         nu = cp.Variable((K, n), name="nu")
         self.X, self.U, self.tf, self.nu = X, U, tf, nu
-        P = {}  # all parameters by name
+        P = {}  # all parameters by name (BlockParameter for the block families)
 
         def par(name, shape, **kw):
             P[name] = cp.Parameter(shape, name=name, **kw)
             return P[name]
 
+        def blocks(name, a, b, count=K):
+            P[name] = BlockParameter(name, count, a, b)
+            return P[name]
+
         cons = []
-        # dynamics: x_{k+1} = M_k w_k + c_k + nu_k as one vectorized expression
+        # w_k = [x_k, u_k, u_{k+1}, t_f] of every interval, stacked row by row
         W = cp.hstack([X[:-1], U[:-1], U[1:], np.ones((K, 1)) @ cp.reshape(tf, (1, 1), order="C")])
-        rows = np.arange(n * d)
-        E = sp.csr_matrix((np.ones(n * d), (rows % d, rows)), shape=(d, n * d))
-        R = sp.csr_matrix((np.ones(n * d), (rows, rows // d)), shape=(n * d, n))
-        M = par("M", (K, n * d))
-        cdyn = par("c", (K, n))
-        self._dynamics = X[1:] == cp.multiply(M, W @ E) @ R + cdyn + nu
+        # dynamics: x_{k+1} = M_k w_k + c_k + nu_k
+        M = blocks("M", n, d)
+        self._dynamics = X[1:] == M.apply(W) + par("c", (K, n)) + nu
         cons.append(self._dynamics)
 
-        # bounds (finite sides only), exact
-        def box(var, lo_mask, hi_mask, tag):
-            for side, mask in (("lo", lo_mask), ("hi", hi_mask)):
-                idx = np.flatnonzero(mask)
-                if idx.size:
-                    b = par(f"{tag}_{side}", (N, idx.size))
-                    cons.append(var[:, idx] >= b if side == "lo" else var[:, idx] <= b)
-                self._idx[f"{tag}_{side}"] = idx
-
+        Xr, Ur, tfr = par("x_ref", (N, n)), par("u_ref", (N, m)), par("tf_ref", ())
         self._idx: dict[str, np.ndarray] = {}
-        xlo, xhi = spec.vectors("lower", "state"), spec.vectors("upper", "state")
-        ulo, uhi = spec.vectors("lower", "control"), spec.vectors("upper", "control")
-        box(X, np.isfinite(xlo), np.isfinite(xhi), "x")
-        box(U, np.isfinite(ulo), np.isfinite(uhi), "u")
+        if trust_region_norm == "inf":
+            # bounds and the box trust region as ONE pair of rows per variable: the
+            # values are max(lower, ref - r) and min(upper, ref + r) (convex/data.py)
+            cons += [X >= par("x_lo", (N, n)), X <= par("x_hi", (N, n)),
+                     U >= par("u_lo", (N, m)), U <= par("u_hi", (N, m))]
+            if not spec.final_time.fixed:
+                cons += [tf >= par("tf_lo", ()), tf <= par("tf_hi", ())]
+        else:
+            xlo, xhi = spec.vectors("lower", "state"), spec.vectors("upper", "state")
+            ulo, uhi = spec.vectors("lower", "control"), spec.vectors("upper", "control")
+            for var, lo, hi, tag in ((X, xlo, xhi, "x"), (U, ulo, uhi, "u")):
+                for side, mask in (("lo", np.isfinite(lo)), ("hi", np.isfinite(hi))):
+                    idx = np.flatnonzero(mask)
+                    self._idx[f"{tag}_{side}"] = idx
+                    if idx.size:
+                        b = par(f"{tag}_{side}", (N, idx.size))
+                        cons.append(var[:, idx] >= b if side == "lo" else var[:, idx] <= b)
+            rx = par("radius_states", (), nonneg=True)
+            r = par("radius", (), nonneg=True)
+            cons += [cp.norm(X - Xr, 2, axis=1) <= rx, cp.norm(U - Ur, 2, axis=1) <= r]
+            if not spec.final_time.fixed:
+                cons += [tf >= par("tf_lo", ()), tf <= par("tf_hi", ()),
+                         cp.abs(tf - tfr) <= r]
+        if spec.final_time.fixed:
+            cons.append(tf == par("tf_eq", ()))
 
         # boundary conditions
         for which, row in (("initial", 0), ("final", N - 1)):
@@ -143,12 +201,6 @@ class Subproblem:
                 cons.append(expr == b if tag.endswith("eq") else
                             (expr >= b if tag.endswith("lo") else expr <= b))
 
-        # final time
-        if spec.final_time.fixed:
-            cons.append(tf == par("tf_eq", ()))
-        else:
-            cons += [tf >= par("tf_lo", ()), tf <= par("tf_hi", ())]
-
         Z = cp.hstack([X, U])
         self.Z = Z
         # linear path constraints a . z in [lo, hi]
@@ -160,56 +212,37 @@ class Subproblem:
             if np.isfinite(lc.upper):
                 cons.append(expr <= par(f"lin{j}_hi", ()))
 
-        # linearized nonconvex path constraints: one row family per (constraint, side)
+        # linearized nonconvex path constraints, all sides at all nodes in one family:
+        # g0_kj + G_kj . z_k <= s_kj (block k is (q, n + m))
         self.sides = constraint_sides(spec)
         q = len(self.sides)
         self.s = cp.Variable((N, q), nonneg=True, name="s") if q else None
-        for i, (j, side) in enumerate(self.sides):
-            G = par(f"pc{i}_G", (N, n + m))
-            g0 = par(f"pc{i}_g0", (N,))
-            cons.append(cp.sum(cp.multiply(G, Z), axis=1) + g0 <= self.s[:, i])
+        if q:
+            G = blocks("pc_G", q, n + m, count=N)
+            cons.append(G.apply(Z) + par("pc_g0", (N, q)) <= self.s)
         # the same sides at P points inside every interval, linear in w_k
         npt = interior_points if q else 0
         self.P_int = npt
         self.s_int = cp.Variable((K, q * npt), nonneg=True, name="s_int") if npt else None
         if npt:
-            rows_p = np.arange(npt * d)
-            Ep = sp.csr_matrix((np.ones(npt * d), (rows_p % d, rows_p)), shape=(d, npt * d))
-            Rp = sp.csr_matrix((np.ones(npt * d), (rows_p, rows_p // d)), shape=(npt * d, npt))
-            WE = W @ Ep
-            for i in range(q):
-                Gi = par(f"pci{i}_G", (K, npt * d))
-                g0i = par(f"pci{i}_g0", (K, npt))
-                cons.append(cp.multiply(Gi, WE) @ Rp + g0i <= self.s_int[:, i * npt:(i + 1) * npt])
+            Gi = blocks("pci_G", q * npt, d)
+            cons.append(Gi.apply(W) + par("pci_g0", (K, q * npt)) <= self.s_int)
 
-        # trust region about the reference
-        Xr, Ur, tfr = par("x_ref", (N, n)), par("u_ref", (N, m)), par("tf_ref", ())
-        r = par("radius", (), nonneg=True)
-        rx = par("radius_states", (), nonneg=True)  # states: state_radius_factor * r
-        if trust_region_norm == "inf":
-            cons += [cp.abs(X - Xr) <= rx, cp.abs(U - Ur) <= r]
-        else:
-            cons += [cp.norm(X - Xr, 2, axis=1) <= rx, cp.norm(U - Ur, 2, axis=1) <= r]
-        cons.append(cp.abs(tf - tfr) <= r)
-
-        # cost: linearized objective + the exact penalty (+ proximal term on the step)
+        # cost: linearized objective + the exact penalty
         cz, ctf = par("c_z", (N, n + m)), par("c_tf", ())
         wv, wb = par("w_virtual", (), nonneg=True), par("w_buffer", (), nonneg=True)
         obj = cp.sum(cp.multiply(cz, Z)) + ctf * tf + penalty_expression(
             wv, wb, nu, [b for b in (self.s, self.s_int) if b is not None])
-        # D = Z - Zref as its own variable keeps w_proximal * ||D||^2 DPP
-        D, dtf = cp.Variable((N, n + m), name="dz"), cp.Variable(name="dtf")
-        cons += [D == Z - cp.hstack([Xr, Ur]), dtf == tf - tfr]
-        wp = par("w_proximal", (), nonneg=True)
-        obj = obj + wp * (cp.sum_squares(D) + cp.square(dtf))
-        # quasi-Newton model 1/2 sum_k ||C_k' dw_k||^2, B_k = C_k C_k' (scvx/curvature.py),
-        # with dw_k = [dx_k, du_k, du_{k+1}, dtf] and Ct[k, i d + j] = C_k[j, i]
-        dW = cp.hstack([D[:-1], D[1:, n:], np.ones((K, 1)) @ cp.reshape(dtf, (1, 1), order="C")])
-        rows_h = np.arange(d * d)
-        Eh = sp.csr_matrix((np.ones(d * d), (rows_h % d, rows_h)), shape=(d, d * d))
-        Rh = sp.csr_matrix((np.ones(d * d), (rows_h, rows_h // d)), shape=(d * d, d))
-        Ct = par("hess_chol", (K, d * d))
-        obj = obj + 0.5 * cp.sum_squares(cp.multiply(Ct, dW @ Eh) @ Rh)
+        # quasi-Newton model 1/2 sum_k ||C_k' (w_k - w_ref,k)||^2 with B_k = C_k C_k'
+        # (scvx/curvature.py); "hess_ref" = C_k' w_ref,k
+        H = blocks("hess", d, d)
+        obj = obj + 0.5 * cp.sum_squares(H.apply(W) - par("hess_ref", (K, d)))
+        # proximal term w_p ||z - z_ref||^2 as ||sqrt(w_p) z - sqrt(w_p) z_ref||^2 (DPP)
+        self.proximal = proximal
+        if proximal:
+            sw = par("prox_w", (), nonneg=True)
+            obj = obj + cp.sum_squares(sw * Z - par("prox_ref", (N, n + m))) \
+                + cp.square(sw * tf - par("prox_tf", ()))
         self.problem = cp.Problem(cp.Minimize(obj), cons)
         assert self.problem.is_dpp(), "subproblem must be DPP"
         self.P = P
@@ -225,13 +258,21 @@ class Subproblem:
     def set_parameters(self, values: dict[str, np.ndarray | float]) -> None:
         """Assign parameter values by name (every parameter must be set before solving)."""
         for k, v in values.items():
-            self.P[k].value = v
+            p = self.P[k]
+            if isinstance(p, BlockParameter):
+                p.assign(v)
+            else:
+                p.value = v
 
     def solve(self, settings: dict) -> SubproblemResult:
         """Solve with Clarabel and map its status (``optimal_inaccurate`` is usable)."""
         t0 = time.perf_counter()
         try:
-            self.problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
+            with warnings.catch_warnings():
+                # CVXPY reads the sparse parameters densely when it updates them
+                warnings.filterwarnings("ignore", "Reading from a sparse CVXPY",
+                                        RuntimeWarning)
+                self.problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
         except cp.error.SolverError as exc:
             return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel solver error: {exc}",
                                     wall_time=time.perf_counter() - t0)
@@ -267,7 +308,7 @@ _CACHE: dict[tuple, Subproblem] = {}
 
 
 def get_subproblem(spec: ProblemSpec, N: int, trust_region_norm: str,
-                   interior_points: int = 0) -> tuple[Subproblem, bool]:
+                   interior_points: int = 0, proximal: bool = True) -> tuple[Subproblem, bool]:
     """Compiled subproblem for this structure and grid, from the cache when possible.
 
     Returns
@@ -275,10 +316,10 @@ def get_subproblem(spec: ProblemSpec, N: int, trust_region_norm: str,
     subproblem, cached : (Subproblem, bool)
         ``cached`` is True when an existing compiled problem is reused (no DPP compile).
     """
-    key = (spec.structure_key(), N, trust_region_norm, interior_points)
+    key = (spec.structure_key(), N, trust_region_norm, interior_points, proximal)
     if key in _CACHE:
         return _CACHE[key], True
-    sub = Subproblem(spec, N, trust_region_norm, interior_points)
+    sub = Subproblem(spec, N, trust_region_norm, interior_points, proximal)
     _CACHE[key] = sub
     return sub, False
 
