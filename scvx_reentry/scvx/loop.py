@@ -30,7 +30,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..convex.data import iteration_values, scaled_dynamics, scaled_reference, static_values
+from ..convex.data import (iteration_values, scaled_bounds, scaled_dynamics, scaled_reference,
+                           static_values)
 from ..convex.penalties import linear_cost, nonlinear_cost
 from ..convex.subproblem import SubproblemStatus, get_subproblem
 from ..model.builder import Model
@@ -135,9 +136,10 @@ class _Loop:
     def run(self) -> Solution:
         spec, opts, sc = self.spec, self.opts, self.sc
         sub, cached = get_subproblem(spec, self.grid.N, opts.trust_region_norm,
-                                     len(self.interior))
+                                     len(self.interior), proximal=opts.w_proximal > 0)
         self.sub, self.cached = sub, cached
         sub.set_parameters(static_values(sub, spec, sc))
+        bounds = scaled_bounds(spec, sc)
         settings = dict(opts.clarabel)
         self._say(f"scvx_reentry: {spec.name!r}, N={self.grid.N}, n={spec.n}, m={spec.m}, "
                   f"{len(self.sides)} buffered constraint sides, "
@@ -161,7 +163,7 @@ class _Loop:
                                                     self.w_virtual, self.w_buffer,
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
-                                                    self._chol()))
+                                                    self._chol(), bounds))
                 res = sub.solve(settings)
                 if res.status is SubproblemStatus.FAILED:
                     failures += 1
@@ -218,7 +220,11 @@ class _Loop:
                                  float(np.max(lin_c.g_int, initial=0.0))) if not bad else np.inf)
                 vmax = float(np.max(np.abs(res.nu), initial=0.0))
                 smax = float(np.max(_buffers(res), initial=0.0))
-                accepted, new_radius = update_radius(rho, radius, opts)
+                n = spec.n
+                fraction = max(np.max(np.abs(dZ[:, n:]), initial=0.0) / radius,
+                               np.max(np.abs(dZ[:, :n])) / (opts.state_radius_factor * radius),
+                               abs(dtf) / radius) if not bad else 1.0
+                accepted, new_radius = update_radius(rho, radius, opts, fraction)
                 rec = IterationRecord(
                     iteration=it, objective=lin_c.objective_value if not bad else np.nan,
                     penalized_cost=J_c, predicted=J_ref - L, actual=J_ref - J_c, rho=rho,
@@ -230,10 +236,7 @@ class _Loop:
                 self._say(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the
                 # model's own minimum) with a tiny predicted decrease
-                n = spec.n
-                inside = (np.max(np.abs(dZ[:, n:]), initial=0.0) < 0.99 * radius
-                          and np.max(np.abs(dZ[:, :n])) < 0.99 * opts.state_radius_factor * radius
-                          and abs(dtf) < 0.99 * radius)
+                inside = fraction < 0.99
                 small = (step <= opts.tol_step or
                          (inside and -round_off(J_ref) <= J_ref - L
                           <= opts.tol_cost * max(1.0, abs(J_ref))))

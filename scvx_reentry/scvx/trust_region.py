@@ -6,6 +6,12 @@ With ``rho = actual / predicted`` decrease of the penalized cost:
     rho0 <= rho < rho1   accept,                  r <- max(r / shrink, radius_min)
     rho1 <= rho < rho2   accept,                  r unchanged
     rho >= rho2          accept,                  r <- min(r * grow, radius_max)
+
+where a shrink starts from the step actually taken (``min(r, step)``, the step measured
+in radius units) rather than from ``r``: a step well inside the trust region that the
+ratio test rejects would otherwise need several halvings before the radius binds at all
+(Nocedal & Wright, Numerical Optimization, Algorithm 4.1 and section 4.1). The radius
+grows only when the step reached the trust-region boundary.
 """
 
 from __future__ import annotations
@@ -35,16 +41,20 @@ def ratio(actual: float, predicted: float, reference_cost: float) -> float:
     return actual / predicted
 
 
-def update_radius(rho: float, radius: float, opts: Options) -> tuple[bool, float]:
+def update_radius(rho: float, radius: float, opts: Options,
+                  step_fraction: float = 1.0) -> tuple[bool, float]:
     """Return ``(accepted, new_radius)`` for ratio ``rho`` at radius ``radius``.
 
+    ``step_fraction`` is the step's size relative to the trust region (its largest
+    component divided by that component's radius, in [0, 1]; 1 = on the boundary).
     An accepted shrink is floored at ``opts.radius_min``; a rejection is not, and the
     loop stops (STALLED) when a rejection takes the radius below ``opts.radius_min``.
     """
+    taken = radius * min(max(step_fraction, 0.0), 1.0)
     if rho < opts.rho0:
-        return False, radius / opts.shrink
+        return False, taken / opts.shrink
     if rho < opts.rho1:
-        return True, max(radius / opts.shrink, opts.radius_min)
-    if rho < opts.rho2:
+        return True, max(taken / opts.shrink, opts.radius_min)
+    if rho < opts.rho2 or step_fraction < 0.99:
         return True, radius
     return True, min(radius * opts.grow, opts.radius_max)

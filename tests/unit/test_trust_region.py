@@ -51,6 +51,20 @@ def test_grow_is_capped_at_radius_max():
     assert update_radius(0.9, 5.0, OPTS) == (True, 5.0)
 
 
+def test_shrink_starts_from_a_step_inside_the_trust_region():
+    # a rejected step of a tenth of the radius: the next radius is half of that step,
+    # not half of the radius (which would not constrain the next step at all)
+    accepted, r = update_radius(-1.0, 0.8, OPTS, step_fraction=0.1)
+    assert not accepted and r == pytest.approx(0.04)
+    accepted, r = update_radius(0.2, 0.8, OPTS, step_fraction=0.1)
+    assert accepted and r == pytest.approx(0.04)
+
+
+def test_no_growth_for_a_step_inside_the_trust_region():
+    assert update_radius(0.95, 0.8, OPTS, step_fraction=0.5) == (True, 0.8)
+    assert update_radius(0.95, 0.8, OPTS, step_fraction=1.0) == (True, pytest.approx(2.4))
+
+
 def test_update_radius_uses_default_options():
     d = Options()
     assert update_radius(d.rho0 - 1e-9, 1.0, d) == (False, 1.0 / d.shrink)
