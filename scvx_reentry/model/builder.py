@@ -24,7 +24,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..errors import ModelError, ModelTypeError
+from ..errors import ModelError, ModelTypeError, ScvxError
 from .spec import (
     Boundary,
     FinalTimeSpec,
@@ -39,6 +39,10 @@ from .spec import (
 __all__ = ["Model", "Symbol"]
 
 _CHECK_NODES = 7  # nodes of the default guess used to test user functions at freeze time
+
+# names that would be ambiguous: ``sol["t"]`` / ``sol["time"]`` are the node times and
+# ``tf`` is the name of the final time (``model.tf``)
+RESERVED_NAMES = frozenset({"t", "time", "tf"})
 
 
 @dataclass(frozen=True)
@@ -55,13 +59,19 @@ class Symbol:
         return f"<{self.kind} {self.name}>"
 
 
-def _finite_or_inf(x, item: str, what: str) -> float:
+def _finite_or_inf(x, item: str, what: str, bound: bool = False) -> float:
+    """``float(x)``, refusing non-numbers and NaN (``bound``: inf means "no bound")."""
+    if isinstance(x, (str, bytes)) or np.ndim(x) != 0:
+        raise ModelTypeError(f"{item}: {what} must be a number, got {x!r}; give a single "
+                             "real number (a float or an int)")
     try:
         v = float(x)
     except (TypeError, ValueError):
-        raise ModelTypeError(f"{item}: {what} must be a number, got {x!r}") from None
+        raise ModelTypeError(f"{item}: {what} must be a number, got {x!r}; give a single "
+                             "real number (a float or an int)") from None
     if math.isnan(v):
-        raise ModelError(f"{item}: {what} is NaN; give a number or +/-inf for no bound")
+        hint = "give a number, or None / +-inf for no bound" if bound else "give a finite number"
+        raise ModelError(f"{item}: {what} is NaN; {hint}")
     return v
 
 
@@ -75,8 +85,14 @@ def _as_bounds(bounds, item: str) -> tuple[float, float]:
             f"{item}: bounds must be a pair (lower, upper), got {bounds!r}; "
             "use None or -np.inf/np.inf for a missing side"
         ) from None
-    lo = -math.inf if lo is None else _finite_or_inf(lo, item, "lower bound")
-    hi = math.inf if hi is None else _finite_or_inf(hi, item, "upper bound")
+    lo = -math.inf if lo is None else _finite_or_inf(lo, item, "lower bound", bound=True)
+    hi = math.inf if hi is None else _finite_or_inf(hi, item, "upper bound", bound=True)
+    if lo == math.inf:
+        raise ModelError(f"{item}: lower bound is +inf, which no value satisfies; give a finite "
+                         "lower bound, or None / -inf for none")
+    if hi == -math.inf:
+        raise ModelError(f"{item}: upper bound is -inf, which no value satisfies; give a finite "
+                         "upper bound, or None / +inf for none")
     if lo > hi:
         raise ModelError(
             f"{item}: lower bound {lo:g} is above upper bound {hi:g}; swap them or fix the typo"
@@ -97,7 +113,8 @@ def _as_boundary(value, item: str, lo: float, hi: float) -> Boundary:
         return Boundary("interval", max(blo, lo), min(bhi, hi))
     v = _finite_or_inf(value, item, "value")
     if not math.isfinite(v):
-        raise ModelError(f"{item}: a fixed boundary value must be finite, got {v}")
+        raise ModelError(f"{item}: a fixed boundary value must be finite, got {v}; give a "
+                         "finite value, a pair (lower, upper) for an interval, or None for free")
     if not (lo <= v <= hi):
         raise ModelError(
             f"{item}: value {v:g} is outside the bounds [{lo:g}, {hi:g}]; "
@@ -140,12 +157,37 @@ def _check_name(name, taken: Mapping[str, str], item: str) -> str:
             f"{item} name {name!r} is not a valid identifier; use letters, digits and "
             "underscores, not starting with a digit or underscore (it becomes s.<name>)"
         )
+    if name in RESERVED_NAMES:
+        raise ModelError(
+            f"{item} name {name!r} is reserved: sol['t'] and sol['time'] are the node times "
+            "and 'tf' names the final time (model.tf); choose another name, e.g. "
+            f"{name + '_' + item.split()[0]!r}"
+        )
     if name in taken:
         raise ModelError(
             f"{item} name {name!r} is already used by a {taken[name]}; names must be unique "
             "across states, controls, parameters and constraints"
         )
     return name
+
+
+def _check_linear_range(name: str, coefs: Mapping[str, float], lo: float, hi: float,
+                        variables: Mapping[str, dict]) -> None:
+    """Refuse a linear constraint that no point of the variables' bounds can satisfy."""
+    vmin = vmax = 0.0
+    for k, a in coefs.items():
+        if a == 0.0:
+            continue
+        v = variables[k]
+        ends = (a * v["lower"], a * v["upper"])
+        vmin, vmax = vmin + min(ends), vmax + max(ends)
+    if vmin > hi or vmax < lo:
+        terms = " + ".join(f"{a:g}*{k}" for k, a in coefs.items())
+        raise ModelError(
+            f"linear constraint {name!r}: {terms} can only take values in [{vmin:g}, {vmax:g}] "
+            f"within the bounds of {sorted(coefs)}, which does not meet [{lo:g}, {hi:g}]; "
+            "widen those bounds or correct the limits (check their units)"
+        )
 
 
 class Model:
@@ -249,7 +291,7 @@ class Model:
         v = _finite_or_inf(value, f"parameter {name!r}", "value")
         if not math.isfinite(v):
             raise ModelError(f"parameter {name!r}: value must be finite, got {value!r}")
-        self._params[name] = dict(value=v, units=units)
+        self._params[name] = dict(value=v, units=str(units))
         self._names[name] = "parameter"
         return Symbol("parameter", name)
 
@@ -293,7 +335,10 @@ class Model:
             g = 0.5 * (lo + hi) if guess is None else guess
         g = _finite_or_inf(g, item, "guess")
         if not (lo <= g <= hi):
-            raise ModelError(f"{item}: guess {g:g} is outside [{lo:g}, {hi:g}]")
+            fix = ("a fixed final time is its own guess: omit guess=" if fixed is not None else
+                   f"give a guess inside the bounds, or omit guess= (default: the middle, "
+                   f"{0.5 * (lo + hi):g})")
+            raise ModelError(f"{item}: guess {g:g} is outside [{lo:g}, {hi:g}]; {fix}")
         if scale is None:
             sc, off = (hi - lo, lo) if hi > lo else (max(abs(g), 1e-12), 0.0)
         else:
@@ -367,8 +412,11 @@ class Model:
             mag = max([abs(v) for v in (lo, hi) if math.isfinite(v)], default=1.0)
             scale = max(1.0, mag)
         sc, _ = _as_scale(scale, lo, hi, f"path constraint {name!r}", 1.0)
+        if not isinstance(conservative, (bool, np.bool_)):
+            raise ModelTypeError(f"path constraint {name!r}: conservative must be True or False, "
+                                 f"got {conservative!r}")
         self._path.append(dict(name=name, fun=fun, lower=lo, upper=hi, scale=sc,
-                               conservative=bool(conservative), units=units))
+                               conservative=bool(conservative), units=str(units)))
         self._names[name] = "path constraint"
         return Symbol("path_constraint", name)
 
@@ -384,8 +432,14 @@ class Model:
         _check_name(name, self._names, "linear constraint")
         if upper is None and lower is None:
             raise ModelError(f"linear constraint {name!r}: give upper=..., lower=... or both")
+        if not isinstance(coefficients, Mapping):
+            raise ModelTypeError(
+                f"linear constraint {name!r}: coefficients must be a mapping {{variable name: "
+                f"coefficient}}, got {type(coefficients).__name__}; e.g. {{'x': 1.0, 'u': -2.0}}"
+            )
         if not coefficients:
-            raise ModelError(f"linear constraint {name!r}: coefficients are empty")
+            raise ModelError(f"linear constraint {name!r}: coefficients are empty; give at "
+                             "least one {variable name: coefficient}")
         lo, hi = _as_bounds((lower, upper), f"linear constraint {name!r}")
         coefs = {}
         for k, a in coefficients.items():
@@ -398,6 +452,8 @@ class Model:
             if not math.isfinite(av):
                 raise ModelError(f"linear constraint {name!r}: coefficient of {k} is not finite")
             coefs[k] = av
+        variables = {d["name"]: d for d in self._states + self._controls}
+        _check_linear_range(name, coefs, lo, hi, variables)
         self._linear.append(dict(name=name, coefficients=coefs, lower=lo, upper=hi))
         self._names[name] = "linear constraint"
         return Symbol("linear_constraint", name)
@@ -435,6 +491,10 @@ class Model:
             raise ModelError(
                 f"objective: {mayer!r} is a {mayer.kind}; a Mayer term names a state "
                 "(its final value) or model.tf"
+            )
+        if isinstance(mayer, Symbol) and mayer.kind == "final_time" and mayer.name != "tf":
+            raise ModelError(
+                f"objective: {mayer!r} is not this library's final-time symbol; use model.tf"
             )
         if lagrange is not None and not callable(lagrange):
             raise ModelTypeError("objective: lagrange must be callable")
@@ -635,6 +695,22 @@ def _evaluate(fun, item, spec, X, U, params):
         ) from exc
 
 
+def _numeric(val, item: str, expected: str) -> np.ndarray:
+    """``np.asarray(val)`` of a user function's result, refusing non-numeric values."""
+    try:
+        arr = np.asarray(val)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.dtype.kind not in "biufc":
+        shown = repr(val)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        raise ModelTypeError(
+            f"{item} returned {type(val).__name__} {shown}, not a number or numeric array; "
+            f"return {expected} computed with numpy from the inputs"
+        )
+    return arr
+
+
 def check_dynamics_output(out, spec: ProblemSpec, K: int, item: str = "dynamics") -> np.ndarray:
     """Validate a dynamics return value and stack it into an array of shape ``(n, K)``."""
     if not isinstance(out, Mapping):
@@ -652,7 +728,7 @@ def check_dynamics_output(out, spec: ProblemSpec, K: int, item: str = "dynamics"
                          f"{list(names)}")
     F = np.empty((len(names), K))
     for i, k in enumerate(names):
-        val = np.asarray(out[k])
+        val = _numeric(out[k], f"{item}: derivative of {k!r}", f"an array ({K},) or a scalar")
         if np.iscomplexobj(val):
             val = val.real
         try:
@@ -663,6 +739,63 @@ def check_dynamics_output(out, spec: ProblemSpec, K: int, item: str = "dynamics"
                 "scalar; use elementwise numpy operations on the node arrays"
             ) from None
     return F
+
+
+def _pointwise(val, item: str, K: int) -> np.ndarray:
+    """A path constraint's or integrand's value at the K check nodes, as a real array."""
+    g = _numeric(val, item, f"an array ({K},) or a scalar")
+    try:
+        g = np.broadcast_to(g.real if np.iscomplexobj(g) else g, (K,))
+    except ValueError:
+        raise ModelError(f"{item} returned shape {g.shape}, expected ({K},) or a scalar; use "
+                         "elementwise numpy operations on the node arrays") from None
+    return g
+
+
+_COMPLEX_STEP_RULE = (
+    "under complex-step differentiation (every input complex, with a leading axis of one "
+    "perturbed direction per variable); write it with elementwise analytic numpy functions "
+    "on the inputs: no abs, np.maximum, comparisons, np.arctan2, float(), reshape or "
+    "assignment into real arrays"
+)
+
+
+def _differentiate(call, item: str, fix: str = ""):
+    """Run one complex-step evaluation of the solver, turning a failure into ModelError."""
+    try:
+        with np.errstate(all="ignore"):
+            return call()
+    except ScvxError:
+        raise
+    except Exception as exc:  # user code under complex inputs
+        raise ModelError(f"{item} raised {type(exc).__name__}: {str(exc).strip()} "
+                         f"{_COMPLEX_STEP_RULE}{fix}") from exc
+
+
+def _check_jacobian(spec: ProblemSpec, X, U, params, K: int) -> None:
+    n, m = spec.n, spec.m
+    out = _evaluate(spec.dynamics_jacobian, "dynamics jacobian", spec, X, U, params)
+    shapes = {"A": (n, n, K), "B": (n, m, K)}
+    if not (isinstance(out, (tuple, list)) and len(out) == 2):
+        raise ModelTypeError(
+            f"dynamics jacobian must return a pair (A, B) with A[i, j] = d f_i / d x_j of shape "
+            f"(n, n, K) = {shapes['A']} and B of shape (n, m, K) = {shapes['B']}, got "
+            f"{type(out).__name__}"
+        )
+    for name, M in zip("AB", out):
+        arr = _numeric(M, f"dynamics jacobian: {name}", f"an array of shape {shapes[name]}")
+        try:
+            np.broadcast_to(arr, shapes[name])
+        except ValueError:
+            raise ModelError(
+                f"dynamics jacobian: {name} has shape {arr.shape}, expected {shapes[name]} "
+                "(variables first, node axis last) or a shape that broadcasts to it"
+            ) from None
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            raise ModelError(f"dynamics jacobian: {name} is not finite at the default guess (entry "
+                             f"{tuple(int(i) for i in np.argwhere(bad)[0])}); check for division "
+                             "by zero, or tighten the bounds / give a guess")
 
 
 def _check_functions(spec: ProblemSpec) -> None:
@@ -679,13 +812,11 @@ def _check_functions(spec: ProblemSpec) -> None:
             f"(node {k} of {K}); check for division by zero or log of a non-positive value, or "
             "tighten the bounds / give a guess"
         )
+    if spec.dynamics_jacobian is not None:
+        _check_jacobian(spec, X, U, params, K)
     for pc in spec.path_constraints:
         item = f"path constraint {pc.name!r}"
-        g = np.asarray(_evaluate(pc.fun, item, spec, X, U, params))
-        try:
-            g = np.broadcast_to(g.real if np.iscomplexobj(g) else g, (K,))
-        except ValueError:
-            raise ModelError(f"{item}: returned shape {g.shape}, expected ({K},) or a scalar") from None
+        g = _pointwise(_evaluate(pc.fun, item, spec, X, U, params), item, K)
         if not np.all(np.isfinite(g)):
             raise ModelError(f"{item}: value is not finite at the default guess ({g}); fix the "
                              "function or its domain")
@@ -699,13 +830,37 @@ def _check_functions(spec: ProblemSpec) -> None:
         except Exception as exc:
             raise ModelError(f"objective: the Mayer term raised {type(exc).__name__}: {exc}; it "
                              "takes (xf, tf, p) with xf.<state> the final values") from exc
-        if np.ndim(val) != 0 or not np.isfinite(np.real(val)):
+        arr = _numeric(val, "objective: the Mayer term", "a finite scalar")
+        if arr.ndim != 0 or not np.isfinite(arr.real):
             raise ModelError(f"objective: the Mayer term must return a finite scalar, got {val!r}")
     if obj.lagrange is not None:
-        val = np.asarray(_evaluate(obj.lagrange, "objective lagrange", spec, X, U, params))
-        try:
-            val = np.broadcast_to(val, (K,))
-        except ValueError:
-            raise ModelError(f"objective: lagrange returned shape {val.shape}, expected ({K},)") from None
-        if not np.all(np.isfinite(np.real(val))):
+        val = _pointwise(_evaluate(obj.lagrange, "objective lagrange", spec, X, U, params),
+                         "objective: lagrange", K)
+        if not np.all(np.isfinite(val)):
             raise ModelError("objective: lagrange integrand is not finite at the default guess")
+    _check_differentiable(spec, X, U, params)
+
+
+def _check_differentiable(spec: ProblemSpec, X, U, params) -> None:
+    """Evaluate every function exactly as the solver differentiates it, at the default guess,
+    so that a function that works on real node arrays but not under complex-step
+    differentiation fails here, with its name, and not inside the solve."""
+    from ..transcription.derivatives import FunctionEvaluator
+
+    ev = FunctionEvaluator(spec, params)
+    if spec.dynamics_jacobian is None:
+        _differentiate(lambda: ev.dynamics_jacobian(X, U), "dynamics",
+                       "; or give model.dynamics(fun, jacobian=...)")
+    else:
+        _differentiate(lambda: ev.dynamics_jacobian(X, U), "dynamics jacobian")
+    for pc in spec.path_constraints:
+        _differentiate(lambda: ev.pointwise_gradient(pc.fun, X, U),
+                       f"path constraint {pc.name!r}")
+    obj = spec.objective
+    if obj.lagrange is not None:
+        _differentiate(lambda: ev.pointwise_gradient(obj.lagrange, X, U), "objective lagrange")
+    if obj.mayer is not None:
+        _differentiate(lambda: ev.mayer_gradient(X[:, -1].astype(float),
+                                                 float(spec.final_time.guess)),
+                       "objective: the Mayer term", " (it receives xf.<state> and tf as complex "
+                       "arrays of one entry per direction)")

@@ -49,26 +49,50 @@ def guess_on_grid(spec: ProblemSpec, tau: np.ndarray, guess=None
     tf = spec.final_time.guess
     if guess is not None:
         if not hasattr(guess, "as_guess"):
-            raise GuessError(f"guess must be None, a Guess or a Solution, got {type(guess).__name__}")
+            raise GuessError(f"guess must be None, a Guess or a Solution, got "
+                             f"{type(guess).__name__}; e.g. guess=sr.Guess(t=t, states={{...}}, "
+                             "controls={...})")
         g = guess.as_guess()
-        t = np.asarray(g.t, dtype=float)
+        t = _float_array(g.t, "guess.t")
         if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
-            raise GuessError("guess.t must be a finite, strictly increasing 1-D array of >= 2 times")
+            raise GuessError(f"guess.t must be a finite, strictly increasing 1-D array of >= 2 "
+                             f"times, got shape {t.shape}; e.g. t=numpy.linspace(0, tf, K)")
         tf = float(t[-1] - t[0])
         tg = (t - t[0]) / tf
-        for store, seq, out in ((g.states, spec.states, X), (g.controls, spec.controls, U)):
+        groups = (("states", g.states, spec.states, X), ("controls", g.controls, spec.controls, U))
+        for group, store, seq, out in groups:
+            if not isinstance(store, Mapping):
+                raise GuessError(f"guess.{group} must be a mapping {{name: values (K,)}}, got "
+                                 f"{type(store).__name__}; e.g. {group}={{'x': x_values}}")
             names = [v.name for v in seq]
             for k, vals in store.items():
                 if k not in names:
-                    raise GuessError(f"guess names {k!r}, which is not a declared "
-                                     f"{seq[0].kind if seq else 'variable'}; declared: {names}")
-                vals = np.asarray(vals, dtype=float)
+                    other = "controls" if group == "states" else "states"
+                    other_names = spec.control_names if group == "states" else spec.state_names
+                    fix = (f"it is one of the {other}: pass it in {other}=" if k in other_names
+                           else "correct the name or declare the variable")
+                    raise GuessError(f"guess names {k!r} in {group}=, which is not a declared "
+                                     f"{seq[0].kind if seq else 'variable'}; declared: {names}; "
+                                     f"{fix}")
+                vals = _float_array(vals, f"guess of {k!r}")
                 if vals.shape != t.shape:
-                    raise GuessError(f"guess of {k!r} has shape {vals.shape}, expected {t.shape}")
+                    raise GuessError(f"guess of {k!r} has shape {vals.shape}, expected {t.shape} "
+                                     "(one value per entry of guess.t)")
                 if not np.all(np.isfinite(vals)):
-                    raise GuessError(f"guess of {k!r} contains NaN or inf")
+                    i = int(np.flatnonzero(~np.isfinite(vals))[0])
+                    raise GuessError(f"guess of {k!r} contains NaN or inf (first at index {i}, "
+                                     f"t = {t[i]:g} s); give finite values, or leave {k!r} out "
+                                     "to use the model's default guess")
                 out[names.index(k)] = np.interp(tau, tg, vals)
     return project(spec, X.T.copy(), U.T.copy(), tf)
+
+
+def _float_array(values, item: str) -> np.ndarray:
+    try:
+        return np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise GuessError(f"{item} cannot be read as an array of numbers ({exc}); give a 1-D "
+                         "numeric array") from None
 
 
 def project(spec: ProblemSpec, X: np.ndarray, U: np.ndarray, tf: float

@@ -228,18 +228,35 @@ class ProblemSpec:
 
     def merged_parameters(self, overrides: Mapping[str, float] | None) -> dict[str, float]:
         """Default parameter values updated with ``overrides`` (names checked)."""
-        from ..errors import ModelError
+        from ..errors import ModelError, ModelTypeError
 
         params = dict(self.parameters)
-        for k, v in (overrides or {}).items():
+        if overrides is None:
+            return params
+        if not isinstance(overrides, Mapping):
+            raise ModelTypeError(
+                f"parameters must be a mapping {{name: value}}, got {type(overrides).__name__}; "
+                f"e.g. parameters={{{next(iter(params), 'name')!r}: 1.0}}"
+            )
+        for k, v in overrides.items():
             if k not in params:
                 raise ModelError(
                     f"parameter {k!r} is not declared in model {self.name!r}; declared: "
                     f"{sorted(params)}. Declare it with model.parameter({k!r}, value=...)."
                 )
-            if not np.isfinite(v):
-                raise ModelError(f"parameter {k!r} = {v!r} must be finite")
-            params[k] = float(v)
+            try:
+                if isinstance(v, (str, bytes, bool)) or np.ndim(v) != 0:
+                    raise TypeError
+                fv = float(v)
+            except (TypeError, ValueError):
+                raise ModelTypeError(
+                    f"parameter {k!r} = {v!r}: a parameter value must be a single real number; "
+                    f"e.g. parameters={{{k!r}: {params[k]!r}}} (its declared value)"
+                ) from None
+            if not np.isfinite(fv):
+                raise ModelError(f"parameter {k!r} = {v!r} must be finite; give a finite number "
+                                 f"(declared value {params[k]!r})")
+            params[k] = fv
         return params
 
     def structure_key(self) -> tuple:

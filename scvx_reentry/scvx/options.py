@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 import math
+import numbers
 from dataclasses import dataclass, field, fields, replace
 from types import MappingProxyType
 from typing import Any, Mapping
+
+import numpy as np
 
 from ..errors import OptionsError
 
@@ -69,6 +73,20 @@ class Options:
         At most this many corrections per iteration: while the ratio is below ``rho2``,
         re-solve with the latest candidate's linearization errors added to the dynamics
         (the step keeps its prediction); 0 disables them.
+    backtracking : int
+        When the (corrected) step fails the ratio test, try up to this many shorter steps
+        ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized
+        cost with the model's decrease ``a (J_ref - L)``, a lower bound by convexity)
+        before rejecting; each costs one linearization and no Clarabel solve
+        (Nocedal & Yuan 1998). 0 disables it.
+    stall_iterations : int
+        Infeasible stall: when the subproblems keep virtual controls or buffers above
+        ``1e3 * tol_virtual`` for this many iterations in a row while the penalized cost
+        falls by less than ``stall_decrease`` (relative), the iterates are treated as
+        stationary but infeasible (penalty weights grow, then INFEASIBLE).
+    stall_decrease : float
+        Relative decrease of the penalized cost over ``stall_iterations`` below which an
+        infeasible run counts as stalled.
     quasi_newton : bool
         Add a convex quadratic model ``1/2 sum_k dw_k' B_k dw_k`` of the Lagrangian's
         curvature, one damped-BFGS block per interval (scvx/curvature.py), to the
@@ -102,16 +120,19 @@ class Options:
     w_buffer: float = 30.0
     penalty_growth: float = 10.0
     w_max: float = 1e5
-    w_proximal: float = 1e-2
+    w_proximal: float = 0.0
     tol_step: float = 1e-7
     tol_cost: float = 1e-6
     tol_virtual: float = 1e-6
     tol_buffer: float = 1e-6
     tol_defect: float = 1e-6
     second_order_correction: int = 3
+    backtracking: int = 2
+    stall_iterations: int = 40
+    stall_decrease: float = 0.02
     path_points_per_interval: int | None = None
     quasi_newton: bool = True
-    hessian_initial: float = 1e-2
+    hessian_initial: float = 1e-3
     substeps: int = 8
     trust_region_norm: str = "inf"
     max_subproblem_retries: int = 5
@@ -119,6 +140,7 @@ class Options:
     verbose: bool = False
 
     def __post_init__(self):
+        _check_types(self)
         def need(cond, name, rule, fix):
             if not cond:
                 raise OptionsError(f"option {name} = {getattr(self, name)!r}: {rule}; {fix}")
@@ -127,7 +149,12 @@ class Options:
              and not isinstance(self.second_order_correction, bool)
              and self.second_order_correction >= 0, "second_order_correction",
              "must be an integer >= 0", "e.g. 3, or 0 to disable")
-        for f in ("max_iterations", "substeps", "max_subproblem_retries"):
+        need(isinstance(self.backtracking, int) and not isinstance(self.backtracking, bool)
+             and self.backtracking >= 0, "backtracking", "must be an integer >= 0",
+             "e.g. 2, or 0 to disable")
+        need(isinstance(self.stall_decrease, (int, float)) and 0 < self.stall_decrease < 1,
+             "stall_decrease", "must be a number in (0, 1)", "e.g. 0.02")
+        for f in ("max_iterations", "substeps", "max_subproblem_retries", "stall_iterations"):
             v = getattr(self, f)
             need(isinstance(v, int) and not isinstance(v, bool) and v >= 1, f,
                  "must be an integer >= 1", "give a positive whole number")
@@ -165,6 +192,7 @@ class Options:
              "must be 'inf' (box) or '2' (per-node ball)", "choose one of them")
         need(isinstance(self.clarabel, Mapping), "clarabel", "must be a mapping of settings",
              "e.g. {'max_iter': 200}")
+        _check_clarabel(self.clarabel)
         object.__setattr__(self, "clarabel", MappingProxyType(dict(self.clarabel)))
 
     @property
@@ -181,3 +209,81 @@ class Options:
         if bad:
             raise OptionsError(f"unknown option(s) {bad}; known options: {sorted(known)}")
         return replace(self, **changes)
+
+
+def _check_types(opts: Options) -> None:
+    """Refuse values of the wrong kind (a bool or a string for a number, a number for a
+    bool) with the option's name and default; convert numpy scalars to Python numbers, so
+    that ``Options(max_iterations=np.int64(50))`` works and the options stay JSON-writable.
+    The domain of each value is checked afterwards, in ``__post_init__``."""
+    for f in fields(opts):
+        v = getattr(opts, f.name)
+        kind = str(f.type).replace(" ", "")
+        default = f.default
+
+        def refuse(rule):
+            raise OptionsError(f"option {f.name} = {v!r}: {rule}; e.g. {f.name}={default!r} "
+                               "(the default)")
+
+        if kind in ("int", "int|None") and isinstance(v, numbers.Integral) \
+                and not isinstance(v, (bool, int, np.bool_)):
+            object.__setattr__(opts, f.name, int(v))
+        elif kind == "float":
+            if isinstance(v, (bool, np.bool_, str, bytes)) or not isinstance(v, numbers.Real):
+                refuse("must be a real number")
+            object.__setattr__(opts, f.name, float(v))
+        elif kind == "bool":
+            if not isinstance(v, (bool, np.bool_)):
+                refuse("must be True or False")
+            object.__setattr__(opts, f.name, bool(v))
+        elif kind == "str" and not isinstance(v, str):
+            refuse("must be a string")
+
+
+def _clarabel_settings() -> frozenset:
+    import clarabel
+
+    s = clarabel.DefaultSettings()
+    names = {a for a in dir(s) if not a.startswith("_") and not callable(getattr(s, a))}
+    # read by CVXPY itself, not passed on to Clarabel
+    return frozenset(names | {"use_quad_obj", "accept_unknown"})
+
+
+def _check_clarabel(settings: Mapping) -> None:
+    """Every entry of ``clarabel`` must be a Clarabel setting of the right type; otherwise
+    CVXPY would raise a bare TypeError in the middle of the solve."""
+    if not settings:
+        return
+    import clarabel
+
+    known = _clarabel_settings()
+    unknown = sorted(str(k) for k in settings if k not in known)
+    if unknown:
+        raise OptionsError(f"option clarabel: unknown Clarabel setting(s) {unknown}; known "
+                           f"settings: {sorted(known)}")
+    probe = clarabel.DefaultSettings()
+    for k, v in settings.items():
+        if k in ("use_quad_obj", "accept_unknown"):
+            continue
+        try:
+            setattr(probe, k, v)
+        except Exception as exc:  # TypeError, OverflowError from the Rust bindings
+            raise OptionsError(
+                f"option clarabel: setting {k!r} = {v!r} is not accepted by Clarabel "
+                f"({type(exc).__name__}: {exc}); its default is {getattr(probe, k)!r}"
+            ) from None
+
+
+_KNOWN = frozenset(f.name for f in fields(Options))
+_dataclass_init = Options.__init__
+
+
+@functools.wraps(_dataclass_init)
+def _init(self, *args, **kwargs):
+    unknown = sorted(set(kwargs) - _KNOWN)
+    if unknown and not args:
+        raise OptionsError(f"unknown option(s) {unknown}; known options: {sorted(_KNOWN)}")
+    _dataclass_init(self, *args, **kwargs)
+
+
+Options.__init__ = _init
