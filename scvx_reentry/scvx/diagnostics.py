@@ -73,11 +73,50 @@ def feasibility_report(spec: ProblemSpec, sc: Scaling, grid: Grid, ref: Referenc
                 summary=(f"path constraint {pc.name} ({side} limit {limit:.6g}) exceeded by up "
                          f"to {worst * pc.scale:.3g} {pc.units} at {'; '.join(where)}")))
     entries.sort(key=lambda e: -e["scaled"])
+    if entries:
+        # where the limits are reached: an unmet dynamics equation next to an active limit
+        # usually means the limit cannot be met there (e.g. a heat-rate limit below what
+        # the vehicle can fly)
+        for i, (j, side) in enumerate(sides):
+            pc = spec.path_constraints[j]
+            act = np.flatnonzero(lin.g[i] > -1e-3)
+            if act.size:
+                limit = pc.upper if side == "upper" else pc.lower
+                entries.append(dict(
+                    constraint=pc.name, kind="active", side=side, scaled=0.0, max=0.0,
+                    nodes=act.tolist(), times=t[act].tolist(),
+                    summary=(f"path constraint {pc.name} at its {side} limit {limit:.6g} "
+                             f"{pc.units} at {_nodes_text(act, t[act])}")))
     return entries
 
 
-def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linearization) -> str:
-    """Text naming the first non-finite quantity of a linearization, or '' if all finite."""
+def _nonfinite_derivative(spec: ProblemSpec, grid: Grid, ref: Reference, ev) -> str:
+    """The first state whose derivative is not finite at a node of ``ref``, or ''."""
+    try:
+        F = np.asarray(ev.dynamics(ref.X.T, ref.U.T), float)  # (n, N)
+    except Exception:  # the dynamics themselves fail: the caller reports it
+        return ""
+    bad = ~np.isfinite(F)
+    if not bad.any():
+        return ""
+    k = int(np.flatnonzero(bad.any(axis=0))[0])
+    names = [spec.state_names[i] for i in np.flatnonzero(bad[:, k])]
+    return (f"derivative of state {', '.join(names)} at node {k} "
+            f"(tau={grid.tau[k]:.4g}) is not finite")
+
+
+def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linearization,
+                       ev=None) -> str:
+    """Text naming the first non-finite quantity of a linearization, or '' if all finite.
+
+    With the :class:`~scvx_reentry.transcription.derivatives.FunctionEvaluator` ``ev``,
+    a non-finite propagation is traced to the state whose derivative is not finite at a
+    node (a NaN in one derivative spreads to every state within one RK4 step).
+    """
+    if ev is not None and not np.all(np.isfinite(lin.disc.x_prop)):
+        named = _nonfinite_derivative(spec, grid, ref, ev)
+        if named:
+            return named
     checks = [("state", ref.X, spec.state_names), ("control", ref.U, spec.control_names),
               ("propagated state", lin.disc.x_prop, spec.state_names),
               ("state-transition matrix row of", lin.disc.A.reshape(lin.disc.A.shape[0], spec.n, -1)

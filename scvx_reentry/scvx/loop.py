@@ -29,11 +29,13 @@ import time
 from typing import Any, Mapping
 
 import numpy as np
+from numpy.linalg import LinAlgError
 
 from ..convex.data import (iteration_values, scaled_bounds, scaled_dynamics, scaled_reference,
                            static_values)
 from ..convex.penalties import linear_cost, nonlinear_cost
-from ..convex.subproblem import SubproblemStatus, get_subproblem
+from ..convex.subproblem import SubproblemResult, SubproblemStatus, get_subproblem
+from ..errors import ModelTypeError, OptionsError
 from ..model.builder import Model
 from ..model.guess import guess_on_grid, project
 from ..model.spec import ProblemSpec
@@ -76,7 +78,8 @@ def solve(
         Initial guess (interpolated onto the grid); default: the model's declared guess.
     parameters : mapping, optional
         Values of declared static parameters for this solve.
-    options : Options, optional
+    options : Options or mapping, optional
+        Solver options (a mapping is passed to ``Options(**options)``).
     verbose : bool, optional
         Print the iteration table (overrides ``options.verbose``).
     **option_overrides
@@ -87,8 +90,14 @@ def solve(
     Solution
         Always returned (never raises on non-convergence); check ``solution.status``.
     """
+    if not isinstance(model, (Model, ProblemSpec)):
+        raise ModelTypeError(f"solve(model=...): got {type(model).__name__}; pass a "
+                             "scvx_reentry.Model (or its frozen ProblemSpec)")
+    if options is not None and not isinstance(options, (Options, Mapping)):
+        raise OptionsError(f"solve(options=...): got {type(options).__name__}; pass an "
+                           "scvx_reentry.Options or a mapping of option names to values")
     spec = model.freeze() if isinstance(model, Model) else model
-    opts = options or Options()
+    opts = Options(**options) if isinstance(options, Mapping) else (options or Options())
     if option_overrides:
         opts = opts.replace(**option_overrides)
     if verbose is not None:
@@ -118,6 +127,10 @@ class _Loop:
         # penalty weights: raised by penalty_growth when the iterates are stationary but
         # infeasible, up to w_max (an exact penalty needs w above the multipliers)
         self.w_virtual, self.w_buffer = opts.w_virtual, opts.w_buffer
+        # (weight, sum of virtual controls and buffers) at the last infeasible stationary
+        # point; penalized costs of the current infeasible stretch (stall detection)
+        self.infeasible_measure: tuple[float, float] | None = None
+        self.stall: list[float] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, d, opts.hessian_initial)
         self.zero_chol = np.zeros((K, d, d))
@@ -147,7 +160,7 @@ class _Loop:
         t0 = time.perf_counter()
         lin = self._linearize(self.ref)
         self.t_first_linearize = time.perf_counter() - t0
-        where = nonfinite_location(spec, self.grid, self.ref, lin)
+        where = nonfinite_location(spec, self.grid, self.ref, lin, self.ev)
         if where:
             return self._finish(Status.NUMERICAL_ERROR, f"non-finite value at the initial guess: "
                                 f"{where}", lin, None)
@@ -164,7 +177,7 @@ class _Loop:
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
                                                     self._chol(), bounds))
-                res = sub.solve(settings)
+                res = self._solve_subproblem(settings)
                 if res.status is SubproblemStatus.FAILED:
                     failures += 1
                     self._say(f"{it:4d}  subproblem failed ({res.message}); radius "
@@ -186,6 +199,7 @@ class _Loop:
                 rho = -np.inf if bad else ratio(J_ref - J_c, J_ref - L, J_ref)
                 t_solver, t_cvxpy = res.solve_time, max(res.wall_time - res.solve_time, 0.0)
                 corrected = False
+                solves = 1
                 # second-order corrections: re-solve with each interval's linearization
                 # error at the latest candidate added to c_k (same reference, same
                 # prediction L); keep the best ratio
@@ -196,7 +210,8 @@ class _Loop:
                         break
                     c_used = c_used + lin_j.disc.defect / sc.x_scale + res_j.nu
                     sub.set_parameters({"c": c_used})
-                    res_j = sub.solve(settings)
+                    res_j = self._solve_subproblem(settings)
+                    solves += 1
                     t_solver += res_j.solve_time
                     t_cvxpy += max(res_j.wall_time - res_j.solve_time, 0.0)
                     if res_j.status is SubproblemStatus.FAILED:
@@ -213,6 +228,32 @@ class _Loop:
                     res, rho, corrected = res_j, rho_j, True
                     last = res
                 sub.set_parameters({"c": c_base})
+                n = spec.n
+                # size of the step relative to the trust region (1 = on its boundary)
+                fraction = max(np.max(np.abs(dZ[:, n:]), initial=0.0) / radius,
+                               np.max(np.abs(dZ[:, :n])) / (opts.state_radius_factor * radius),
+                               abs(dtf) / radius) if not bad else 1.0
+                predicted = J_ref - L
+                step_length = 1.0
+                if not bad and rho < opts.rho0 and step > opts.tol_step:
+                    # backtracking along the step before shrinking the trust region
+                    Xh_r, Uh_r, tfh_r = scaled_reference(sc, self.ref)
+                    for _ in range(opts.backtracking):
+                        a = step_length / 2
+                        cj = self._candidate_scaled(Xh_r + a * (res.X - Xh_r),
+                                                    Uh_r + a * (res.U - Uh_r),
+                                                    tfh_r + a * (res.tf - tfh_r))
+                        t_disc += cj[-1]
+                        if cj[2]:
+                            break
+                        rho_a = ratio(J_ref - cj[3], a * predicted, J_ref)
+                        step_length = a
+                        if rho_a > max(opts.rho0, 1e-4):  # Armijo
+                            cand, lin_c, bad, J_c, dZ, dtf, step, _ = cj
+                            rho, predicted = rho_a, a * predicted
+                            break
+                    if rho < opts.rho0:
+                        step_length = 1.0
                 if not bad and opts.quasi_newton and res.lam is not None:
                     self._update_curvature(lin, lin_c, res.lam, dZ, dtf)
                 defect = float(np.max(np.abs(lin_c.disc.defect / sc.x_scale))) if not bad else np.inf
@@ -220,47 +261,69 @@ class _Loop:
                                  float(np.max(lin_c.g_int, initial=0.0))) if not bad else np.inf)
                 vmax = float(np.max(np.abs(res.nu), initial=0.0))
                 smax = float(np.max(_buffers(res), initial=0.0))
-                n = spec.n
-                fraction = max(np.max(np.abs(dZ[:, n:]), initial=0.0) / radius,
-                               np.max(np.abs(dZ[:, :n])) / (opts.state_radius_factor * radius),
-                               abs(dtf) / radius) if not bad else 1.0
-                accepted, new_radius = update_radius(rho, radius, opts, fraction)
+                if step_length < 1.0:
+                    accepted = True
+                    new_radius = max(step_length * fraction * radius, opts.radius_min)
+                else:
+                    accepted, new_radius = update_radius(rho, radius, opts, fraction)
                 rec = IterationRecord(
                     iteration=it, objective=lin_c.objective_value if not bad else np.nan,
-                    penalized_cost=J_c, predicted=J_ref - L, actual=J_ref - J_c, rho=rho,
+                    penalized_cost=J_c, predicted=predicted, actual=J_ref - J_c, rho=rho,
                     virtual=vmax, buffer=smax, defect=defect, violation=violation, step=step,
                     radius=radius, accepted=accepted, subproblem=res.status.value,
                     t_discretize=t_disc, t_solver=t_solver, t_cvxpy=t_cvxpy,
-                    solver_iterations=res.iterations, corrected=corrected)
+                    solver_iterations=res.iterations, corrected=corrected,
+                    step_length=step_length, solves=solves)
                 self.history.append(rec)
                 self._say(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the
                 # model's own minimum) with a tiny predicted decrease
                 inside = fraction < 0.99
-                small = (step <= opts.tol_step or
-                         (inside and -round_off(J_ref) <= J_ref - L
-                          <= opts.tol_cost * max(1.0, abs(J_ref))))
-                if not bad and small:
+                small = step_length == 1.0 and (
+                    step <= opts.tol_step or
+                    (inside and -round_off(J_ref) <= J_ref - L
+                     <= opts.tol_cost * max(1.0, abs(J_ref))))
+                stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c)
+                if not bad and (small or stalled):
                     feasible = (vmax <= opts.tol_virtual and smax <= opts.tol_buffer
                                 and defect <= opts.tol_defect and violation <= opts.tol_buffer)
-                    if feasible:
+                    if feasible and small:
                         self.ref, lin = cand, lin_c
                         return self._finish(Status.CONVERGED, f"converged in {it} iterations",
                                             lin, res)
-                    if max(self.w_virtual, self.w_buffer) < opts.w_max:
-                        self.w_virtual = min(self.w_virtual * opts.penalty_growth, opts.w_max)
-                        self.w_buffer = min(self.w_buffer * opts.penalty_growth, opts.w_max)
-                        self._say(f"      stationary but infeasible: penalty weights -> "
-                                  f"{self.w_virtual:.3g}, {self.w_buffer:.3g}")
+                    if not feasible:
+                        why = ("stationary" if small else
+                               f"stalled for {opts.stall_iterations} iterations")
+                        measure = float(np.abs(res.nu).sum() + _buffers(res).sum())
+                        w = max(self.w_virtual, self.w_buffer)
+                        prev = self.infeasible_measure
+                        if prev is not None and measure > 0.5 * prev[1]:
+                            if accepted:
+                                self.ref, lin, ref_res = cand, lin_c, res
+                            return self._finish(
+                                Status.INFEASIBLE,
+                                f"{why} with nonzero virtual controls or buffers after {it} "
+                                f"iterations; raising the penalty weights from {prev[0]:.3g} "
+                                f"to {w:.3g} reduced their sum only from {prev[1]:.3g} to "
+                                f"{measure:.3g} (scaled)", lin, ref_res if not accepted else res)
+                        if w < opts.w_max:
+                            self.infeasible_measure = (w, measure)
+                            self.w_virtual = min(self.w_virtual * opts.penalty_growth, opts.w_max)
+                            self.w_buffer = min(self.w_buffer * opts.penalty_growth, opts.w_max)
+                            self._say(f"      {why} but infeasible: penalty weights -> "
+                                      f"{self.w_virtual:.3g}, {self.w_buffer:.3g}")
+                            if accepted:
+                                self.ref, lin, ref_res = cand, lin_c, res
+                            J_ref = self._cost(lin)
+                            self.stall = []
+                            radius = max(radius, opts.radius_initial * 1e-2)
+                            continue
                         if accepted:
                             self.ref, lin, ref_res = cand, lin_c, res
-                        J_ref = self._cost(lin)
-                        radius = max(radius, opts.radius_initial * 1e-2)
-                        continue
-                    self.ref, lin = cand, lin_c
-                    return self._finish(Status.INFEASIBLE, "stationary with nonzero virtual "
-                                        f"controls or buffers after {it} iterations at the "
-                                        f"largest penalty weight {opts.w_max:g}", lin, res)
+                        return self._finish(Status.INFEASIBLE, f"{why} with nonzero virtual "
+                                            f"controls or buffers after {it} iterations at the "
+                                            f"largest penalty weight {opts.w_max:g}", lin,
+                                            ref_res if not accepted else res)
                 if accepted:
                     self.ref, lin, J_ref = cand, lin_c, J_c
                     ref_res = res
@@ -274,8 +337,24 @@ class _Loop:
         except KeyboardInterrupt:
             return self._finish(Status.INTERRUPTED, "interrupted; the best (last accepted) "
                                 "iterate is returned", lin, ref_res)
+        except (ArithmeticError, ValueError, TypeError, IndexError, LinAlgError) as exc:
+            # a model function (or numpy inside it) failed on an iterate it accepted before
+            return self._finish(Status.NUMERICAL_ERROR, f"{type(exc).__name__} raised while "
+                                f"evaluating the model: {exc}; the last accepted iterate is "
+                                "returned", lin, ref_res)
         return self._finish(Status.MAX_ITERATIONS, f"stopping test not passed after "
                             f"{opts.max_iterations} iterations", lin, ref_res)
+
+    def _solve_subproblem(self, settings):
+        """``Subproblem.solve``, with any exception of the convex solve mapped to FAILED
+        (the loop retries with a smaller trust region)."""
+        try:
+            return self.sub.solve(settings)
+        except KeyboardInterrupt:
+            raise
+        except Exception as exc:  # a crash of CVXPY or Clarabel is a failed subproblem
+            return SubproblemResult(SubproblemStatus.FAILED,
+                                    f"{type(exc).__name__} in the convex solve: {exc}")
 
     def _chol(self) -> np.ndarray:
         return self.bfgs.cholesky() if self.opts.quasi_newton else self.zero_chol
@@ -292,21 +371,39 @@ class _Loop:
              - cost_gradient_blocks(lin.cost_grad_z * zs, lin.cost_grad_tf * ts, n))
         self.bfgs.update(interval_blocks(dZ, dtf, n), y)
 
+    def _stalled(self, vmax: float, smax: float, J_now: float) -> bool:
+        """Infeasible stall: virtual controls or buffers far above tolerance for
+        ``stall_iterations`` iterations while the penalized cost hardly falls."""
+        opts = self.opts
+        if max(vmax / opts.tol_virtual, smax / opts.tol_buffer) <= 1e3:
+            self.stall = []
+            return False
+        self.stall.append(J_now)
+        W = opts.stall_iterations
+        if len(self.stall) <= W:
+            return False
+        first = self.stall[-W - 1]
+        return first - J_now <= opts.stall_decrease * max(1.0, abs(J_now))
+
     def _candidate(self, res):
         """Candidate of a subproblem solution: ``(cand, lin_c, bad, J_c, dZ, dtf, step,
         t_discretize)`` with the scaled change ``dZ``, ``dtf`` from the reference."""
+        return self._candidate_scaled(res.X, res.U, res.tf)
+
+    def _candidate_scaled(self, Xs, Us, tfs):
+        """:meth:`_candidate` of scaled values ``Xs (N, n)``, ``Us (N, m)``, ``tfs``."""
         sc = self.sc
         Xh_r, Uh_r, tfh_r = scaled_reference(sc, self.ref)
-        dZ = np.hstack([res.X - Xh_r, res.U - Uh_r])
-        dtf = res.tf - tfh_r
+        dZ = np.hstack([Xs - Xh_r, Us - Uh_r])
+        dtf = tfs - tfh_r
         step = max(float(np.max(np.abs(dZ))), abs(dtf))
         # the subproblem meets bounds and conditions to solver round-off: make them exact
-        cand = Reference(*project(self.spec, sc.unscale_x(res.X), sc.unscale_u(res.U),
-                                  sc.unscale_tf(res.tf)))
+        cand = Reference(*project(self.spec, sc.unscale_x(Xs), sc.unscale_u(Us),
+                                  sc.unscale_tf(tfs)))
         t1 = time.perf_counter()
         lin_c = self._linearize(cand)
         t_disc = time.perf_counter() - t1
-        bad = nonfinite_location(self.spec, self.grid, cand, lin_c)
+        bad = nonfinite_location(self.spec, self.grid, cand, lin_c, self.ev)
         J_c = np.inf if bad else self._cost(lin_c)
         return cand, lin_c, bad, J_c, dZ, dtf, step, t_disc
 
@@ -314,7 +411,9 @@ class _Loop:
         spec, sc = self.spec, self.sc
         report = feasibility_report(spec, sc, self.grid, self.ref, lin, res, self.sides, self.opts)
         if status is Status.INFEASIBLE or (status is not Status.CONVERGED and report):
-            message += "; " + "; ".join(e["summary"] for e in report[:4])
+            shown = ([e for e in report if e["kind"] != "active"][:3]
+                     + [e for e in report if e["kind"] == "active"][:2])
+            message += "; " + "; ".join(e["summary"] for e in shown)
         self._say(f"status: {status.name}: {message}")
         total = time.perf_counter() - self.t_start
         timing = {

@@ -43,6 +43,11 @@ class IterationRecord:
     solver_iterations : int
     corrected : bool
         Whether the candidate came from the second-order-corrected subproblem.
+    step_length : float
+        Fraction of the subproblem's step taken: 1, or the backtracking factor (0.5,
+        0.25, ...) when the full step failed the ratio test and a shorter one passed.
+    solves : int
+        Clarabel solves of this iteration (1 + second-order corrections).
     """
 
     iteration: int
@@ -64,6 +69,8 @@ class IterationRecord:
     t_cvxpy: float
     solver_iterations: int
     corrected: bool = False
+    step_length: float = 1.0
+    solves: int = 1
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -82,6 +89,7 @@ COLUMNS = (
     ("rho", 8, lambda r: f"{r.rho:8.2f}" if abs(r.rho) < 1e3 else f"{r.rho:8.1e}"),
     ("acc", 3, lambda r: "yes" if r.accepted else " no"),
     ("soc", 3, lambda r: "yes" if r.corrected else "  -"),
+    ("ls", 4, lambda r: "   1" if r.step_length == 1.0 else f"{r.step_length:4.2f}"[-4:]),
     ("disc ms", 7, lambda r: f"{1e3 * r.t_discretize:7.1f}"),
     ("solve ms", 8, lambda r: f"{1e3 * r.t_solver:8.1f}"),
     ("cvxpy ms", 8, lambda r: f"{1e3 * r.t_cvxpy:8.1f}"),

@@ -100,3 +100,14 @@ def test_grid_independence():
     r100 = summarize(case, *solve_case(case, nodes=100), verify=False)["Rcross_km"]
     r200 = summarize(case, *solve_case(case, nodes=200), verify=False)["Rcross_km"]
     assert r200 == pytest.approx(r100, rel=5e-3)
+
+
+def test_waverider_at_5_MW_is_infeasible_with_the_reason():
+    # IPOPT (tests/reference, --min-peak): the waverider cannot fly this entry below a peak
+    # heat rate of 6.74 MW/m^2, so 5.0 MW/m^2 must end INFEASIBLE, naming the heat limit
+    case = Case("WR", 5.0)
+    sol, veh = solve_case(case, nodes=100)
+    assert sol.status is sr.Status.INFEASIBLE, sol.message
+    assert "heat_rate" in sol.message
+    assert any(e["kind"] in ("dynamics", "path") for e in sol.report)
+    assert any(e["kind"] == "active" and e["constraint"] == "heat_rate" for e in sol.report)

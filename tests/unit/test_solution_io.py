@@ -221,7 +221,9 @@ def test_saved_solution_as_guess_on_another_grid(solved, tmp_path):
     warm = sr.solve(energy_model(), nodes=41, parameters={"a": 0.5}, guess=coarse)
     assert warm.status is sr.Status.CONVERGED and cold.status is sr.Status.CONVERGED
     assert warm.N == 41
-    assert warm.objective == pytest.approx(cold.objective, rel=1e-6)
+    # both stop on a predicted decrease <= tol_cost |J| (1e-6 relative): the remaining gap
+    # of either is a small multiple of that
+    assert warm.objective == pytest.approx(cold.objective, rel=1e-5)
     assert warm.iterations < cold.iterations
     # a file loaded without its model works as a guess as well (names suffice)
     bare = sr.Solution.load(tmp_path / "coarse.npz")

@@ -1,0 +1,266 @@
+"""Faults during a solve end in a status, never a traceback (issue 5, "Reliability").
+
+All on the brachistochrone of docs/quickstart.md with 11 nodes (a solve takes ~0.1 s):
+Clarabel failing, the dynamics turning NaN partway, Ctrl-C (KeyboardInterrupt) inside the
+loop, the iteration limit, and contradictory conditions. In each case ``solve`` returns a
+:class:`~scvx_reentry.Solution` with the best (last accepted) iterate, the history of the
+iterations done and a message naming what went wrong.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import scvx_reentry as sr
+from scvx_reentry.convex.subproblem import Subproblem, SubproblemResult, SubproblemStatus
+
+NODES = 11
+
+
+def _dynamics(s, c, p):
+    return {"x": s.v * np.sin(c.theta), "y": -s.v * np.cos(c.theta), "v": p.g * np.cos(c.theta)}
+
+
+def brachistochrone(name: str = "brachistochrone", dynamics=None) -> sr.Model:
+    m = sr.Model(name)
+    m.state("x", bounds=(0, 20), initial=0.0, final=10.0, scale=10, units="m")
+    m.state("y", bounds=(-20, 0), initial=0.0, final=-5.0, scale=10, units="m")
+    m.state("v", bounds=(0, 30), initial=0.0, scale=10, units="m/s")
+    m.control("theta", bounds=(0, np.pi), units="rad")
+    m.parameter("g", 9.81, units="m/s^2")
+    m.final_time(bounds=(0.1, 10), guess=2.0)
+    m.dynamics(dynamics or _dynamics)
+    m.minimize(m.tf)
+    return m
+
+
+def _assert_solution_shape(sol: sr.Solution) -> None:
+    assert sol.X.shape == (NODES, 3) and sol.U.shape == (NODES, 1)
+    assert np.all(np.isfinite(sol.X)) and np.all(np.isfinite(sol.U)) and np.isfinite(sol.tf)
+    assert sol.success is False and isinstance(sol.message, str) and sol.message
+    assert isinstance(sol.history, tuple) and isinstance(sol.report, tuple)
+
+
+def _failing_after(k: int, fault):
+    """Subproblem.solve that works for ``k`` calls, then returns/raises ``fault()``."""
+    original = Subproblem.solve
+    calls = [0]
+
+    def solve(self, settings):
+        calls[0] += 1
+        if calls[0] > k:
+            return fault()
+        return original(self, settings)
+
+    return solve, calls
+
+
+def test_baseline_converges():
+    sol = sr.solve(brachistochrone(), nodes=NODES)
+    assert sol.status is sr.Status.CONVERGED and sol.success
+    assert sol.tf == pytest.approx(1.8013, abs=2e-3)
+
+
+# --- (a) Clarabel failure ----------------------------------------------------------------------
+def test_clarabel_failing_from_the_start_is_subproblem_failed(monkeypatch):
+    monkeypatch.setattr(Subproblem, "solve",
+                        lambda self, settings: SubproblemResult(SubproblemStatus.FAILED, "test"))
+    sol = sr.solve(brachistochrone(), nodes=NODES)
+    assert sol.status is sr.Status.SUBPROBLEM_FAILED
+    opts = sr.Options()
+    assert sol.message.startswith(f"Clarabel failed {opts.max_subproblem_retries + 1} times in a "
+                                  "row (last: test)")
+    assert sol.history == ()  # no subproblem was solved, so no iteration was recorded
+    _assert_solution_shape(sol)
+    # the best iterate is then the projected initial guess, with its boundary values
+    assert sol.tf == 2.0 and sol.final["x"] == 10.0 and sol.final["y"] == -5.0
+    assert sol.report and sol.report[0]["kind"] == "dynamics"
+
+
+def test_clarabel_failing_midway_keeps_the_best_iterate_and_history(monkeypatch):
+    # one Clarabel solve per iteration (no second-order corrections): the first two
+    # iterations run, then every solve fails
+    linear = dict(second_order_correction=0)
+    two = sr.solve(brachistochrone(), nodes=NODES, max_iterations=2, **linear)
+    assert two.status is sr.Status.MAX_ITERATIONS and len(two.history) == 2
+    solve, calls = _failing_after(2, lambda: SubproblemResult(SubproblemStatus.FAILED, "test"))
+    monkeypatch.setattr(Subproblem, "solve", solve)
+    sol = sr.solve(brachistochrone(), nodes=NODES, **linear)
+    assert sol.status is sr.Status.SUBPROBLEM_FAILED
+    assert "Clarabel failed 6 times in a row (last: test)" in sol.message
+    assert calls[0] == 2 + 6
+    _assert_solution_shape(sol)
+    assert [r.iteration for r in sol.history] == [1, 2]
+    # the same two iterations as a solve stopped after them (all but the timings)
+    same = ("objective", "penalized_cost", "rho", "step", "radius", "accepted", "virtual")
+    assert ([[getattr(r, k) for k in same] for r in sol.history]
+            == [[getattr(r, k) for k in same] for r in two.history])
+    # the returned trajectory is the last accepted iterate, the same as after 2 iterations
+    np.testing.assert_array_equal(sol.X, two.X)
+    np.testing.assert_array_equal(sol.U, two.U)
+    assert sol.tf == two.tf
+
+
+# --- (b) NaN in the dynamics partway through ---------------------------------------------------
+def _nan_after(k: int):
+    """The dynamics, returning NaN for dv/dt from its (k+1)-th call on."""
+    calls = [0]
+
+    def dynamics(s, c, p):
+        calls[0] += 1
+        out = _dynamics(s, c, p)
+        if calls[0] > k:
+            out["v"] = out["v"] * np.nan
+        return out
+
+    return dynamics, calls
+
+
+def _calls_of(**kw) -> tuple[int, sr.Solution]:
+    counting, calls = _nan_after(10 ** 9)
+    sol = sr.solve(brachistochrone(dynamics=counting), nodes=NODES, **kw)
+    return calls[0], sol
+
+
+def test_dynamics_nan_at_the_first_linearization_is_numerical_error():
+    m = brachistochrone()
+    dynamics, calls = _nan_after(0)
+    m.dynamics(dynamics)
+    with pytest.raises(sr.ModelError, match=r"derivative of 'v' is nan at the default guess"):
+        m.freeze()  # freeze() evaluates the function, so NaN from the start is refused there
+    dynamics, calls = _nan_after(2)  # freeze makes 2 calls (values, complex step); then NaN
+    sol = sr.solve(brachistochrone(dynamics=dynamics), nodes=NODES)
+    assert calls[0] > 2
+    assert sol.status is sr.Status.NUMERICAL_ERROR
+    assert sol.message.startswith("non-finite value at the initial guess: ")
+    assert sol.iterations == 0 and sol.history == ()
+    # names the quantity, the state and the node
+    assert "derivative of state v at node" in sol.message, sol.message
+
+
+def test_numerical_error_names_the_state_whose_derivative_is_nan():
+    dynamics, _ = _nan_after(2)
+    sol = sr.solve(brachistochrone(dynamics=dynamics), nodes=NODES)
+    assert sol.status is sr.Status.NUMERICAL_ERROR
+    assert "state v" in sol.message, sol.message
+
+
+def test_dynamics_nan_after_the_first_iteration_is_numerical_error_with_the_best_iterate():
+    first, one = _calls_of(max_iterations=1)  # the calls of freeze + iteration 1
+    assert one.history[0].accepted
+    dynamics, calls = _nan_after(first)
+    sol = sr.solve(brachistochrone(dynamics=dynamics), nodes=NODES)
+    assert sol.status is sr.Status.NUMERICAL_ERROR
+    assert sol.message.startswith("non-finite values at every trial step: ")
+    assert "derivative of state v at node" in sol.message, sol.message
+    _assert_solution_shape(sol)
+    hist = sol.history
+    assert len(hist) >= 2 and hist[0].accepted and not any(r.accepted for r in hist[1:])
+    assert all(np.isnan(r.objective) and r.rho == -np.inf for r in hist[1:])
+    # the trust region shrank at every NaN trial until below radius_min
+    assert hist[-1].radius / sr.Options().shrink < sr.Options().radius_min
+    # the returned iterate is iteration 1's, the last finite accepted one
+    np.testing.assert_array_equal(sol.X, one.X)
+    assert sol.tf == one.tf
+
+
+# --- (c) KeyboardInterrupt inside the loop -----------------------------------------------------
+def test_keyboard_interrupt_in_the_loop_is_interrupted(monkeypatch):
+    def interrupt():
+        raise KeyboardInterrupt
+
+    solve, calls = _failing_after(2, interrupt)  # the 3rd Clarabel call raises
+    monkeypatch.setattr(Subproblem, "solve", solve)
+    sol = sr.solve(brachistochrone(), nodes=NODES)
+    assert calls[0] == 3
+    assert sol.status is sr.Status.INTERRUPTED
+    assert sol.message.startswith("interrupted; the best (last accepted) iterate is returned")
+    _assert_solution_shape(sol)
+    done = len(sol.history)
+    assert done >= 1 and sol.history[-1].iteration == done
+    monkeypatch.undo()
+    # the iterations before the interrupt are exactly those of a solve stopped there
+    ref = sr.solve(brachistochrone(), nodes=NODES, max_iterations=done)
+    assert [r.objective for r in sol.history] == [r.objective for r in ref.history]
+    np.testing.assert_array_equal(sol.X, ref.X)
+    assert sol.tf == ref.tf
+
+
+# --- (d) iteration limit -------------------------------------------------------------------------
+def test_max_iterations():
+    sol = sr.solve(brachistochrone(), nodes=NODES, max_iterations=2)
+    assert sol.status is sr.Status.MAX_ITERATIONS
+    assert sol.success is False and sol.status.success is False
+    assert sol.message.startswith("stopping test not passed after 2 iterations")
+    assert len(sol.history) == 2 and sol.iterations == 2
+    _assert_solution_shape(sol)
+    # the open defects are named, by state, in the message and the report
+    assert sol.report and sol.report[0]["constraint"].startswith("dynamics of ")
+    assert sol.report[0]["summary"] in sol.message
+
+
+# --- (e) contradictions --------------------------------------------------------------------------
+def test_final_time_too_short_is_infeasible():
+    m = brachistochrone("brachistochrone-rush")
+    m.final_time(bounds=(0.1, 1.0), guess=1.0)  # the fastest descent takes 1.80 s
+    m.minimize(m.tf)
+    sol = sr.solve(m, nodes=NODES)
+    assert sol.status is sr.Status.INFEASIBLE
+    assert "with nonzero virtual controls or buffers" in sol.message
+    assert sol.tf == pytest.approx(1.0)
+    _assert_solution_shape(sol)
+    assert sol.report[0]["kind"] == "dynamics" and sol.report[0]["max"] > 1e-3
+
+
+def test_contradictory_terminal_condition_is_infeasible():
+    m = brachistochrone("brachistochrone-z")
+    m.state("z", bounds=(-10, 10), initial=0.0, final=5.0, units="m")  # but dz/dt = 0
+    m.dynamics(lambda s, c, p: {**_dynamics(s, c, p), "z": 0.0 * s.x})
+    m.minimize(m.tf)
+    sol = sr.solve(m, nodes=NODES)
+    assert sol.status is sr.Status.INFEASIBLE
+    assert "dynamics of z: virtual control/defect up to 0.5" in sol.message
+    assert [e["constraint"] for e in sol.report] == ["dynamics of z"]
+    # the total defect of z is the contradiction, 5 m, spread over the intervals
+    assert sol.report[0]["max"] * (NODES - 1) == pytest.approx(5.0, rel=1e-3)
+
+
+def test_impossible_path_limit_is_infeasible():
+    m = brachistochrone("brachistochrone-floor")
+    m.path_constraint("floor", lambda s, c, p: s.y, lower=-4.0, units="m")  # but y(tf) = -5
+    m.minimize(m.tf)
+    sol = sr.solve(m, nodes=NODES)
+    assert sol.status is sr.Status.INFEASIBLE
+    assert "path constraint floor (lower limit -4) exceeded by up to 1" in sol.message
+    path = [e for e in sol.report if e["kind"] == "path"]
+    assert path and path[0]["constraint"] == "floor" and path[0]["max"] == pytest.approx(1.0)
+
+
+# --- faults the loop does not yet turn into a status ----------------------------------------------
+def test_user_function_raising_midway_ends_in_a_status():
+    first, one = _calls_of(max_iterations=1)  # the calls of freeze + iteration 1
+    calls = [0]
+
+    def dynamics(s, c, p):
+        calls[0] += 1
+        if calls[0] > first:
+            raise ZeroDivisionError("boom")
+        return _dynamics(s, c, p)
+
+    sol = sr.solve(brachistochrone(dynamics=dynamics), nodes=NODES)
+    assert sol.status is sr.Status.NUMERICAL_ERROR
+    assert "ZeroDivisionError raised while evaluating the model: boom" in sol.message
+    # the last accepted iterate and the history so far are kept
+    assert len(sol.history) >= 1 and sol.history[0].accepted
+    np.testing.assert_array_equal(sol.X, one.X)
+
+
+def test_unexpected_solver_exception_ends_in_a_status(monkeypatch):
+    def crash():
+        raise RuntimeError("solver crashed")
+
+    solve, _ = _failing_after(2, crash)
+    monkeypatch.setattr(Subproblem, "solve", solve)
+    sol = sr.solve(brachistochrone(), nodes=NODES)
+    assert sol.status is sr.Status.SUBPROBLEM_FAILED
