@@ -1,13 +1,16 @@
 """The ``scvx-reentry`` command.
 
 ``scvx-reentry reproduce`` solves the six cases of the seed study (Rizvi et al. 2012,
-Table 2), prints them beside the paper's Table 3 and writes the results as JSON.
+Table 2), prints them beside the paper's Table 3 and writes the results as JSON. Each
+case's solution and result are written as soon as it is solved; a rerun into the same
+folder skips the cases already solved with the same inputs (``--fresh`` to redo them).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -15,26 +18,91 @@ from pathlib import Path
 __all__ = ["main"]
 
 
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _previous(out_dir: Path, case, inputs: str, model):
+    """A case's saved result and solution if they were made from the same inputs."""
+    from scvx_reentry import Solution
+    from scvx_reentry.errors import ScvxError
+
+    meta, npz = out_dir / f"{case.name}.json", out_dir / f"{case.name}.npz"
+    try:
+        saved = json.loads(meta.read_text())
+        if saved.get("inputs") != inputs:
+            return None
+        return saved["result"], Solution.load(npz, model=model)
+    except (OSError, ValueError, KeyError, ScvxError):
+        return None  # missing, older, truncated or another model's: solve again
+
+
+def _solve_and_save(case, nodes: int, out_dir: Path, verify: bool, inputs: str) -> dict:
+    """Solve one case, write its solution and then its result; return the result."""
+    import problems.rizvi2012 as study
+
+    sol, veh = study.solve_case(case, nodes=nodes)
+    res = study.summarize(case, sol, veh, verify=verify)
+    sol.save(out_dir / f"{case.name}.npz")
+    _write_atomic(out_dir / f"{case.name}.json",
+                  json.dumps(dict(inputs=inputs, result=res), indent=2, default=float))
+    return res
+
+
 def reproduce(args) -> int:
-    from problems.rizvi2012 import CASES, TABLE3, solve_case, summarize
+    from problems.rizvi2012 import CASES, TABLE3
     from problems.rizvi2012.cases import Case
+    from problems.rizvi2012.study import build, case_inputs
+    from scvx_reentry import Solution
 
     cases = [Case(c.vehicle, c.heat_limit_MW, args.drag) for c in CASES]
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    results, solved = [], []
+    n = len(cases)
+    results: list[dict | None] = [None] * n
     t_all = time.perf_counter()
-    for i, case in enumerate(cases, 1):
-        print(f"[{i}/{len(cases)}] {case.name}: solving at N={args.nodes} ...", flush=True)
-        sol, veh = solve_case(case, nodes=args.nodes)
-        res = summarize(case, sol, veh, verify=not args.no_verify)
-        results.append(res)
-        solved.append((case, sol, veh))
-        sol.save(out_dir / f"{case.name}.npz")
-        # each case's result is written as soon as it is solved
-        (out_dir / "results.partial.json").write_text(json.dumps(results, indent=2, default=float))
-        print(f"    {sol.status.name} in {sol.iterations} iterations, {res['solve_s']:.1f} s: "
-              f"R_cross {res['Rcross_km']:.1f} km, T {res['T_s']:.1f} s", flush=True)
+    todo = []
+    for i, case in enumerate(cases):
+        inputs = case_inputs(case, nodes=args.nodes)
+        prev = None if args.fresh else _previous(out_dir, case, inputs, build(case)[0])
+        if prev is not None:
+            results[i] = prev[0]
+            print(f"[{i + 1}/{n}] {case.name}: already solved with the same inputs "
+                  f"({out_dir / (case.name + '.npz')}); skipped (--fresh solves again)",
+                  flush=True)
+        else:
+            todo.append((i, case, inputs))
+
+    def done(i, res):
+        results[i] = res
+        # every finished case is kept, whatever happens to the others
+        _write_atomic(out_dir / "results.partial.json",
+                      json.dumps([r for r in results if r is not None], indent=2, default=float))
+        print(f"[{i + 1}/{n}] {res['case']}: {res['status'].upper()} in {res['iterations']} "
+              f"iterations, {res['solve_s']:.1f} s: R_cross {res['Rcross_km']:.1f} km, "
+              f"T {res['T_s']:.1f} s", flush=True)
+
+    jobs = max(1, min(args.jobs or os.cpu_count() or 1, len(todo)))
+    for i, case, _ in todo:
+        print(f"[{i + 1}/{n}] {case.name}: solving at N={args.nodes} ...", flush=True)
+    if jobs == 1:
+        for i, case, inputs in todo:
+            done(i, _solve_and_save(case, args.nodes, out_dir, not args.no_verify, inputs))
+    elif todo:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        # one case per process: the cases are independent and each solve is single-threaded
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = {pool.submit(_solve_and_save, case, args.nodes, out_dir,
+                                   not args.no_verify, inputs): i for i, case, inputs in todo}
+            for fut in as_completed(futures):
+                done(futures[fut], fut.result())
+    solved = []
+    for case in cases:
+        model, _, veh = build(case)
+        solved.append((case, Solution.load(out_dir / f"{case.name}.npz", model=model), veh))
     head = (f"{'case':<10} {'status':<15} {'T s':>8} {'Rdown km':>9} {'Rcross km':>10} "
             f"{'nz g':>6} {'Q GJ':>7} {'Qdot MW':>8} {'q kPa':>7} {'iter':>5} {'time s':>7}")
     print("\n" + head)
@@ -51,7 +119,7 @@ def reproduce(args) -> int:
         elif r["case"] in TABLE3:
             print(f"{'  paper':<10} no viable solution reported")
     path = Path(args.json) if args.json else out_dir / "results.json"
-    path.write_text(json.dumps(results, indent=2, default=float))
+    _write_atomic(path, json.dumps(results, indent=2, default=float))
     (out_dir / "results.partial.json").unlink(missing_ok=True)
     if not args.no_figures:
         from problems.rizvi2012.figures import write_figures
@@ -74,6 +142,11 @@ def main(argv=None) -> int:
     r.add_argument("--no-verify", action="store_true",
                    help="do not store the re-integration checks in the JSON")
     r.add_argument("--no-figures", action="store_true", help="skip the figures")
+    r.add_argument("--jobs", type=int, default=None,
+                   help="cases solved in parallel processes (default: the number of CPUs)")
+    r.add_argument("--fresh", action="store_true",
+                   help="solve every case again, even one already solved in --out with the "
+                        "same inputs")
     args = p.parse_args(argv)
     if args.command == "reproduce":
         return reproduce(args)

@@ -11,7 +11,7 @@ from scvx_reentry.transcription import Grid
 
 from .cases import Case
 
-__all__ = ["solve_case", "summarize", "STUDY_OPTIONS"]
+__all__ = ["solve_case", "summarize", "case_inputs", "STUDY_OPTIONS"]
 
 # The study runs with the library's defaults: no case-specific tuning.
 STUDY_OPTIONS = Options()
@@ -39,6 +39,33 @@ def solve_case(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS):
     return solve(model, nodes=tau, guess=guess, options=options), veh
 
 
+def case_inputs(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS) -> str:
+    """Hash of everything that determines a case's solution: the model (fingerprint and
+    parameter values), the grid, the guess, the options and the package version. Two runs
+    with the same hash give the same result, so ``scvx-reentry reproduce`` can skip a case
+    it has already solved."""
+    import hashlib
+    import json
+    from dataclasses import asdict
+
+    from scvx_reentry import __version__
+    from scvx_reentry.solution.io import _options_dict
+
+    model, guess, veh = build(case)
+    spec = model.freeze()
+    arrays = [np.asarray(guess.t)] + [np.asarray(d[k]) for d in (guess.states, guess.controls)
+                                      for k in sorted(d)]
+    guess_hash = hashlib.sha256(b"".join(a.astype(float).tobytes() for a in arrays)
+                                + repr(sorted(guess.states) + sorted(guess.controls)).encode())
+    desc = dict(case=case.name, vehicle=case.vehicle, heat_limit_MW=case.heat_limit_MW,
+                drag=case.drag, nodes=nodes, clustering=GRID_CLUSTERING,
+                fingerprint=spec.fingerprint(), parameters=dict(spec.parameters),
+                vehicle_data=repr(veh), guess=guess_hash.hexdigest(), options=_options_dict(options),
+                version=__version__)
+    text = json.dumps(desc, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
 def summarize(case: Case, sol, veh, verify: bool = True) -> dict:
     """Table 3 quantities of a solution.
 
@@ -48,7 +75,7 @@ def summarize(case: Case, sol, veh, verify: bool = True) -> dict:
     from the nodes. ``verify`` also stores the terminal errors and the
     worst path-constraint excess of that re-integration.
     """
-    ver = sol.verify()
+    ver = sol.verify() if (sol.success or verify) else None
     if sol.success:
         fq = physics.flight_quantities(*ver.X.T, *ver.U.T, vehicle=veh, t=ver.t)
     else:
