@@ -35,6 +35,7 @@ import scipy.sparse as sp
 
 from ..model.spec import ProblemSpec
 from ..transcription.linearize import constraint_sides
+from .active_set import ActiveSetQP
 from .penalties import penalty_expression
 
 __all__ = ["Subproblem", "SubproblemResult", "SubproblemStatus", "get_subproblem",
@@ -67,6 +68,7 @@ class SubproblemResult:
     solve_time: float = 0.0  # Clarabel's own time (s)
     wall_time: float = 0.0  # whole cvxpy solve call (s)
     iterations: int = 0
+    method: str = "clarabel"  # or "active-set" (a correction re-solved on the active set)
 
 
 class BlockParameter:
@@ -98,6 +100,13 @@ class BlockParameter:
         self.param.value_sparse = sp.coo_array(
             (np.ascontiguousarray(blocks, dtype=float).ravel(), (self.rows, self.cols)),
             shape=self.shape)
+
+
+# Clarabel settings of every subproblem solve (Options.clarabel overrides them). Iterative
+# refinement of the KKT solves doubled Clarabel's time on the seed problem (N = 100: 125-139
+# ms -> 56-65 ms per solve, same IPM iterations, same SCvx results to 1e-4 relative) and
+# Clarabel's own residual checks still decide convergence.
+CLARABEL_DEFAULTS = {"iterative_refinement_enable": False}
 
 
 class Subproblem:
@@ -249,6 +258,9 @@ class Subproblem:
         self.build_time = time.perf_counter() - t0
         self.compile_time: float | None = None  # set by the first solve
         self.solves = 0
+        self._last = None  # data, solution, chain, inverse data and c of the last solve
+        self._active: ActiveSetQP | None = None  # its KKT system, factorized on demand
+        self._c_map = None  # how c enters the constraint vector (found on first use)
 
     @property
     def q(self) -> int:
@@ -264,44 +276,138 @@ class Subproblem:
             else:
                 p.value = v
 
-    def solve(self, settings: dict) -> SubproblemResult:
-        """Solve with Clarabel and map its status (``optimal_inaccurate`` is usable)."""
+    def solve(self, settings: dict, correction: bool = False) -> SubproblemResult:
+        """Solve with Clarabel and map its status (``optimal_inaccurate`` is usable).
+
+        With ``correction=True`` (a second-order correction: only the Parameter ``"c"``
+        changed since the last solve) the QP is first re-solved on the active set of the
+        last Clarabel solution (:mod:`.active_set`), with the constraint vector moved by
+        the change of ``c`` alone; Clarabel solves it only when that point is not feasible.
+        ``SubproblemResult.method`` says which.
+        """
         t0 = time.perf_counter()
+        opts = {**CLARABEL_DEFAULTS, **settings}
+        method, raw = "clarabel", None
         try:
             with warnings.catch_warnings():
                 # CVXPY reads the sparse parameters densely when it updates them
                 warnings.filterwarnings("ignore", "Reading from a sparse CVXPY",
                                         RuntimeWarning)
-                self.problem.solve(solver=cp.CLARABEL, warm_start=False, **settings)
+                if correction and self._last is not None:
+                    raw = self._active_set_solve()
+                    if raw is not None:
+                        method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
+                if raw is None:
+                    data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
+                                                                     solver_opts=opts)
+                    # warm_start=True keeps the Clarabel solver object and updates its
+                    # data in place (Clarabel itself ignores the previous iterate): this
+                    # saves the solver setup, 10-20 ms of each solve at N = 100
+                    raw = chain.solver.solve_via_data(data, True, False, opts,
+                                                      solver_cache=self.problem._solver_cache)
+                    # CVXPY refills the arrays of data in place on its next call: copy b
+                    self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
+                                      b=np.array(data["b"], float),
+                                      c=np.array(self.P["c"].value, float))
+                    self._active = None
+                # the solution of the original problem, without evaluating its objective
+                # (Problem.unpack_results would, reading every Parameter densely)
+                sol = chain.invert(raw, inv)
         except cp.error.SolverError as exc:
+            self._last = self._active = None
             return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel solver error: {exc}",
                                     wall_time=time.perf_counter() - t0)
         wall = time.perf_counter() - t0
         if self.compile_time is None:
             self.compile_time = wall
         self.solves += 1
-        st = self.problem.status
-        stats = self.problem.solver_stats
-        solve_time = float(stats.solve_time or 0.0) if stats else 0.0
-        iters = int(stats.num_iters or 0) if stats else 0
+        st = sol.status
+        solve_time = float(sol.attr.get("solve_time") or 0.0)
+        iters = int(sol.attr.get("num_iters") or 0)
+        if method == "active-set":
+            solve_time = 0.0  # no Clarabel time: the KKT solve counts as overhead
         if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             status = SubproblemStatus.SOLVED if st == cp.OPTIMAL else SubproblemStatus.INACCURATE
-            vals = (self.X.value, self.U.value, self.tf.value, self.nu.value)
-            if any(v is None or not np.all(np.isfinite(v)) for v in vals):
+            pv = sol.primal_vars
+
+            def val(var):
+                return None if var is None else np.asarray(pv.get(var.id), float)
+
+            X, U, tf, nu = (val(v) for v in (self.X, self.U, self.tf, self.nu))
+            if any(v is None or v.shape == () and v.dtype == object
+                   or not np.all(np.isfinite(v)) for v in (X, U, tf, nu)):
                 return SubproblemResult(SubproblemStatus.FAILED,
                                         f"Clarabel returned {st} without finite values",
                                         solve_time=solve_time, wall_time=wall, iterations=iters)
-            s = self.s.value if self.s is not None else np.zeros((self.N, 0))
-            return SubproblemResult(status, st, X=self.X.value.copy(), U=self.U.value.copy(),
-                                    tf=float(self.tf.value), nu=self.nu.value.copy(),
-                                    s=np.maximum(np.asarray(s), 0.0).copy(),
-                                    lam=np.asarray(self._dynamics.dual_value).copy(),
-                                    s_int=(np.maximum(self.s_int.value, 0.0).copy()
-                                           if self.s_int is not None
-                                           else np.zeros((self.N - 1, 0))),
-                                    solve_time=solve_time, wall_time=wall, iterations=iters)
+            s_nodes = val(self.s) if self.s is not None else np.zeros((self.N, 0))
+            s_int = val(self.s_int) if self.s_int is not None else np.zeros((self.N - 1, 0))
+            lam = sol.dual_vars.get(self._dynamics.id)
+            return SubproblemResult(status, st, X=X.reshape(self.N, self.n).copy(),
+                                    U=U.reshape(self.N, self.m).copy(), tf=float(tf),
+                                    nu=nu.reshape(self.N - 1, self.n).copy(),
+                                    s=np.maximum(s_nodes, 0.0).reshape(self.N, -1).copy(),
+                                    lam=(None if lam is None else
+                                         np.asarray(lam, float).reshape(self.N - 1, self.n)),
+                                    s_int=np.maximum(s_int, 0.0).reshape(self.N - 1, -1).copy(),
+                                    solve_time=solve_time, wall_time=wall, iterations=iters,
+                                    method=method)
+        self._last = self._active = None
         return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel status {st}",
                                 solve_time=solve_time, wall_time=wall, iterations=iters)
+
+    def _c_to_b(self):
+        """``(rows, signs)``: the constraint-vector entry ``b[rows[i]]`` moves by
+        ``signs[i] * dc[i]`` when ``vec(c)`` moves by ``dc`` (found once by probing);
+        None if ``c`` does not enter ``b`` that way."""
+        if self._c_map is None:
+            c_now = np.array(self.P["c"].value, float)
+            c0, b0 = self._last["c"], self._last["b"]  # the last solve's c and b
+            probe = np.arange(1.0, c0.size + 1.0).reshape(c0.shape)
+            self.P["c"].value = c0 + probe
+            try:
+                b1 = self.problem.get_problem_data(cp.CLARABEL)[0]["b"]
+            finally:
+                self.P["c"].value = c_now
+            db = b1 - b0
+            rows = np.flatnonzero(np.abs(db) > 0.5)
+            idx = np.rint(np.abs(db[rows])).astype(int) - 1
+            ok = (rows.size == c0.size and np.allclose(np.abs(db[rows]), idx + 1, atol=1e-9)
+                  and np.array_equal(np.sort(idx), np.arange(c0.size)))
+            if ok:
+                order = np.argsort(idx)
+                self._c_map = (rows[order], np.sign(db[rows[order]]))
+            else:
+                self._c_map = False
+        return self._c_map or None
+
+    def _active_set_solve(self):
+        """Clarabel-like solution on the active set of the last Clarabel solution for the
+        current ``c``, or None (other cones, no usable map of ``c``, or infeasible)."""
+        from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
+
+        last = self._last
+        data, raw = last["data"], last["raw"]
+        dims = data[ConicSolver.DIMS]
+        if dims.soc or dims.psd or dims.exp or getattr(dims, "p3d", None):
+            return None
+        if raw.x is None or raw.z is None or str(raw.status) != "Solved":
+            return None
+        cmap = self._c_to_b()
+        if cmap is None:
+            return None
+        if self._active is None:
+            try:
+                self._active = ActiveSetQP(data["P"], data["c"], data["A"], last["b"],
+                                           dims.zero, dims.nonneg, np.asarray(raw.s),
+                                           np.asarray(raw.z))
+            except (RuntimeError, ValueError):  # singular KKT matrix
+                self._last = None
+                return None
+        rows, signs = cmap
+        b = last["b"].copy()
+        dc = (np.asarray(self.P["c"].value, float) - last["c"]).ravel()
+        b[rows] += signs * dc
+        return self._active.solve(b)
 
 
 _CACHE: dict[tuple, Subproblem] = {}

@@ -118,11 +118,13 @@ def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linea
         if named:
             return named
     checks = [("state", ref.X, spec.state_names), ("control", ref.U, spec.control_names),
-              ("propagated state", lin.disc.x_prop, spec.state_names),
-              ("state-transition matrix row of", lin.disc.A.reshape(lin.disc.A.shape[0], spec.n, -1)
-               .max(axis=2), spec.state_names),
-              ("control sensitivity row of", np.abs(lin.disc.Bm).sum(axis=2) +
-               np.abs(lin.disc.Bp).sum(axis=2), spec.state_names)]
+              ("propagated state", lin.disc.x_prop, spec.state_names)]
+    if lin.disc.A is not None:  # a linearization (not only an evaluation)
+        checks += [("state-transition matrix row of",
+                    lin.disc.A.reshape(lin.disc.A.shape[0], spec.n, -1).max(axis=2),
+                    spec.state_names),
+                   ("control sensitivity row of", np.abs(lin.disc.Bm).sum(axis=2)
+                    + np.abs(lin.disc.Bp).sum(axis=2), spec.state_names)]
     for what, arr, names in checks:
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -131,9 +133,10 @@ def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linea
     if not np.all(np.isfinite(lin.g)):
         i, k = np.argwhere(~np.isfinite(lin.g))[0]
         return f"path constraint side {i} at node {k}"
-    if not np.all(np.isfinite(lin.G)):
+    if lin.G is not None and not np.all(np.isfinite(lin.G)):
         i, k = np.argwhere(~np.isfinite(lin.G).any(axis=2))[0]
         return f"gradient of path constraint side {i} at node {k}"
-    if not (np.isfinite(lin.cost) and np.all(np.isfinite(lin.cost_grad_z))):
+    if not (np.isfinite(lin.cost) and (lin.cost_grad_z is None
+                                       or np.all(np.isfinite(lin.cost_grad_z)))):
         return "objective or its gradient"
     return ""

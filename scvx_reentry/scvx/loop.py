@@ -44,7 +44,8 @@ from ..solution.solution import Solution
 from ..transcription.derivatives import FunctionEvaluator
 from ..transcription.discretize import interior_steps
 from ..transcription.grid import Grid
-from ..transcription.linearize import Linearization, Reference, constraint_sides, linearize
+from ..transcription.linearize import (Linearization, Reference, constraint_sides, evaluate,
+                                       linearize)
 from ..transcription.scaling import Scaling
 from .curvature import BlockBFGS, cost_gradient_blocks, interval_blocks
 from .diagnostics import feasibility_report, nonfinite_location
@@ -210,8 +211,8 @@ class _Loop:
                         break
                     c_used = c_used + lin_j.disc.defect / sc.x_scale + res_j.nu
                     sub.set_parameters({"c": c_used})
-                    res_j = self._solve_subproblem(settings)
-                    solves += 1
+                    res_j = self._solve_subproblem(settings, correction=True)
+                    solves += res_j.method == "clarabel"
                     t_solver += res_j.solve_time
                     t_cvxpy += max(res_j.wall_time - res_j.solve_time, 0.0)
                     if res_j.status is SubproblemStatus.FAILED:
@@ -254,6 +255,15 @@ class _Loop:
                             break
                     if rho < opts.rho0:
                         step_length = 1.0
+                if not bad:
+                    # trial points were only evaluated; the chosen candidate gets its
+                    # derivatives (curvature update, and the next subproblem if accepted)
+                    t1 = time.perf_counter()
+                    lin_c = self._linearize(cand)
+                    t_disc += time.perf_counter() - t1
+                    bad = nonfinite_location(spec, self.grid, cand, lin_c, self.ev)
+                    if bad:
+                        J_c, rho = np.inf, -np.inf
                 if not bad and opts.quasi_newton and res.lam is not None:
                     self._update_curvature(lin, lin_c, res.lam, dZ, dtf)
                 defect = float(np.max(np.abs(lin_c.disc.defect / sc.x_scale))) if not bad else np.inf
@@ -345,11 +355,11 @@ class _Loop:
         return self._finish(Status.MAX_ITERATIONS, f"stopping test not passed after "
                             f"{opts.max_iterations} iterations", lin, ref_res)
 
-    def _solve_subproblem(self, settings):
+    def _solve_subproblem(self, settings, correction: bool = False):
         """``Subproblem.solve``, with any exception of the convex solve mapped to FAILED
         (the loop retries with a smaller trust region)."""
         try:
-            return self.sub.solve(settings)
+            return self.sub.solve(settings, correction=correction)
         except KeyboardInterrupt:
             raise
         except Exception as exc:  # a crash of CVXPY or Clarabel is a failed subproblem
@@ -401,7 +411,7 @@ class _Loop:
         cand = Reference(*project(self.spec, sc.unscale_x(Xs), sc.unscale_u(Us),
                                   sc.unscale_tf(tfs)))
         t1 = time.perf_counter()
-        lin_c = self._linearize(cand)
+        lin_c = evaluate(self.spec, self.ev, self.grid, cand, self.opts.substeps, self.interior)
         t_disc = time.perf_counter() - t1
         bad = nonfinite_location(self.spec, self.grid, cand, lin_c, self.ev)
         J_c = np.inf if bad else self._cost(lin_c)

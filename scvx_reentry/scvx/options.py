@@ -101,7 +101,9 @@ class Options:
         Consecutive Clarabel failures (each retried with radius / shrink) before
         SUBPROBLEM_FAILED.
     clarabel : Mapping
-        Extra Clarabel settings passed through CVXPY (e.g. ``{"tol_gap_abs": 1e-9}``).
+        Extra Clarabel settings passed through CVXPY (e.g. ``{"tol_gap_abs": 1e-9}``); they
+        override the library's ``convex.subproblem.CLARABEL_DEFAULTS`` (iterative
+        refinement off: it doubled Clarabel's time without changing the results).
     verbose : bool
         Print the iteration table.
     """
@@ -126,7 +128,7 @@ class Options:
     tol_virtual: float = 1e-6
     tol_buffer: float = 1e-6
     tol_defect: float = 1e-6
-    second_order_correction: int = 3
+    second_order_correction: int = 4
     backtracking: int = 2
     stall_iterations: int = 40
     stall_decrease: float = 0.02

@@ -47,7 +47,9 @@ class IterationRecord:
         Fraction of the subproblem's step taken: 1, or the backtracking factor (0.5,
         0.25, ...) when the full step failed the ratio test and a shorter one passed.
     solves : int
-        Clarabel solves of this iteration (1 + second-order corrections).
+        Clarabel solves of this iteration: 1, plus the second-order corrections that could
+        not be re-solved on the active set of the previous solution
+        (``convex/active_set.py``).
     """
 
     iteration: int

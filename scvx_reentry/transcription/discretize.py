@@ -94,8 +94,9 @@ def _rk4(rhs, y, h, nsub, record=()):
 
 
 def propagate(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarray,
-              tf: float, substeps: int) -> np.ndarray:
-    """Propagate every interval from its node ``X[k]`` with FOH controls.
+              tf: float, substeps: int, interior: list[int] = ()):
+    """Propagate every interval from its node ``X[k]`` with FOH controls (no
+    sensitivities: the same RK4 steps as :func:`discretize`, so the same defects).
 
     Parameters
     ----------
@@ -103,10 +104,12 @@ def propagate(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarr
         Node values in physical units.
     tf : float
         Final time (s).
+    interior : list of int
+        Substep indices at which the states are also returned.
 
     Returns
     -------
-    x_prop : (N-1, n)
+    x_prop : (N-1, n), or ``(x_prop, x_interior (N-1, P, n))`` when ``interior`` is given
     """
     dtau = np.diff(tau)
     U0, U1 = U[:-1], U[1:]
@@ -115,6 +118,9 @@ def propagate(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarr
         u = (1.0 - frac) * U0 + frac * U1
         return tf * ev.dynamics(x.T, u.T).T
 
+    if interior:
+        y, saved = _rk4(rhs, X[:-1].copy(), dtau / substeps, substeps, record=tuple(interior))
+        return y, np.stack(saved, axis=1)
     return _rk4(rhs, X[:-1].copy(), dtau / substeps, substeps)
 
 

@@ -14,10 +14,10 @@ import numpy as np
 
 from ..model.spec import ProblemSpec
 from .derivatives import FunctionEvaluator
-from .discretize import Discretization, discretize
+from .discretize import Discretization, discretize, propagate
 from .grid import Grid
 
-__all__ = ["Reference", "Linearization", "linearize", "constraint_sides"]
+__all__ = ["Reference", "Linearization", "linearize", "evaluate", "constraint_sides"]
 
 
 @dataclass(frozen=True)
@@ -121,6 +121,58 @@ def linearize(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referen
     return Linearization(disc=disc, g=g, G=G, cost=k * value, cost_grad_z=k * grad_z,
                          cost_grad_tf=k * grad_tf, objective_value=value, g_int=g_int,
                          G_int=G_int)
+
+
+def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Reference,
+             substeps: int, interior: list[int] = ()) -> Linearization:
+    """The nonlinear values of :func:`linearize` without any derivative: defects, path
+    constraint sides at the nodes and interior points, cost and objective.
+
+    What the ratio test needs at a trial point, several times cheaper than
+    :func:`linearize` (the states are propagated without their sensitivities and the
+    functions evaluated without complex steps). The derivative fields (``disc.A``,
+    ``disc.Bm``, ``disc.Bp``, ``disc.S``, ``disc.c``, ``G``, ``G_int``, ``cost_grad_z``,
+    ``cost_grad_tf``) are None.
+    """
+    X, U, tf = ref.X, ref.U, float(ref.tf)
+    N, n, m = grid.N, spec.n, spec.m
+    K = N - 1
+    sides = constraint_sides(spec)
+    q = len(sides)
+    if interior and sides:
+        x_prop, x_int = propagate(ev, grid.tau, X, U, tf, substeps, interior)
+        fr = np.array(interior, dtype=float) / substeps
+    else:
+        x_prop, x_int, fr = propagate(ev, grid.tau, X, U, tf, substeps), None, np.zeros(0)
+    disc = Discretization(A=None, Bm=None, Bp=None, S=None, c=None, x_prop=x_prop,
+                          defect=x_prop - X[1:], fractions=fr, y_interior=None)
+    g = np.zeros((q, N))
+    g_int = np.zeros((q, K, fr.size))
+    values: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}
+    for i, (j, side) in enumerate(sides):
+        pc = spec.path_constraints[j]
+        if j not in values:
+            val = np.asarray(ev.pointwise(pc.fun, X.T, U.T), float)
+            vint = None
+            if x_int is not None:
+                P = fr.size
+                ui = (1.0 - fr)[None, :, None] * U[:-1, None, :] + fr[None, :, None] * U[1:, None, :]
+                vint = np.asarray(ev.pointwise(pc.fun, x_int.reshape(-1, n).T,
+                                               ui.reshape(-1, m).T), float).reshape(K, P)
+            values[j] = (val, vint)
+        val, vint = values[j]
+        sign, limit = (1.0, pc.upper) if side == "upper" else (-1.0, pc.lower)
+        g[i] = sign * (val - limit) / pc.scale
+        if vint is not None:
+            g_int[i] = sign * (vint - limit) / pc.scale
+    obj = spec.objective
+    value = ev.mayer(X[-1], tf)
+    if obj.lagrange is not None:
+        L = np.asarray(ev.pointwise(obj.lagrange, X.T, U.T), float)
+        value += tf * float(grid.trapezoid_weights() @ L)
+    k = obj.sense / obj.scale
+    return Linearization(disc=disc, g=g, G=None, cost=k * value, cost_grad_z=None,
+                         cost_grad_tf=None, objective_value=value, g_int=g_int, G_int=None)
 
 
 def _interior_constraints(spec, ev, disc, U, sides):

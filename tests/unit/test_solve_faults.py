@@ -13,26 +13,11 @@ import numpy as np
 import pytest
 
 import scvx_reentry as sr
+from problems.brachistochrone import brachistochrone
+from problems.brachistochrone import dynamics as _dynamics
 from scvx_reentry.convex.subproblem import Subproblem, SubproblemResult, SubproblemStatus
 
 NODES = 11
-
-
-def _dynamics(s, c, p):
-    return {"x": s.v * np.sin(c.theta), "y": -s.v * np.cos(c.theta), "v": p.g * np.cos(c.theta)}
-
-
-def brachistochrone(name: str = "brachistochrone", dynamics=None) -> sr.Model:
-    m = sr.Model(name)
-    m.state("x", bounds=(0, 20), initial=0.0, final=10.0, scale=10, units="m")
-    m.state("y", bounds=(-20, 0), initial=0.0, final=-5.0, scale=10, units="m")
-    m.state("v", bounds=(0, 30), initial=0.0, scale=10, units="m/s")
-    m.control("theta", bounds=(0, np.pi), units="rad")
-    m.parameter("g", 9.81, units="m/s^2")
-    m.final_time(bounds=(0.1, 10), guess=2.0)
-    m.dynamics(dynamics or _dynamics)
-    m.minimize(m.tf)
-    return m
 
 
 def _assert_solution_shape(sol: sr.Solution) -> None:
@@ -47,11 +32,11 @@ def _failing_after(k: int, fault):
     original = Subproblem.solve
     calls = [0]
 
-    def solve(self, settings):
+    def solve(self, settings, **kw):
         calls[0] += 1
         if calls[0] > k:
             return fault()
-        return original(self, settings)
+        return original(self, settings, **kw)
 
     return solve, calls
 
@@ -65,7 +50,8 @@ def test_baseline_converges():
 # --- (a) Clarabel failure ----------------------------------------------------------------------
 def test_clarabel_failing_from_the_start_is_subproblem_failed(monkeypatch):
     monkeypatch.setattr(Subproblem, "solve",
-                        lambda self, settings: SubproblemResult(SubproblemStatus.FAILED, "test"))
+                        lambda self, settings, **kw: SubproblemResult(SubproblemStatus.FAILED,
+                                                                      "test"))
     sol = sr.solve(brachistochrone(), nodes=NODES)
     assert sol.status is sr.Status.SUBPROBLEM_FAILED
     opts = sr.Options()

@@ -1,0 +1,71 @@
+"""Second-order corrections re-solved on the active set (convex/active_set.py) give the
+full QP's solution when the active set holds, and refuse when it does not."""
+
+from __future__ import annotations
+
+import clarabel
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import scvx_reentry as sr
+from problems.brachistochrone import brachistochrone
+from scvx_reentry.convex.active_set import ActiveSetQP
+from scvx_reentry.scvx.loop import _Loop
+from scvx_reentry.transcription import Grid
+
+
+def qp(b_eq: float):
+    """min 1/2 |x|^2 + q.x  s.t.  sum(x) = b_eq, x <= 1 (Clarabel form A x + s = b)."""
+    n = 6
+    q = np.array([-3.0, -2.0, -1.0, 0.5, 1.0, 2.0])
+    A = sp.vstack([sp.csr_matrix(np.ones((1, n))), sp.eye(n)], format="csc")
+    b = np.concatenate([[b_eq], np.ones(n)])
+    P = sp.eye(n, format="csc")
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    cones = [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(n)]
+    sol = clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+    return P, q, A, b, sol
+
+
+def test_same_active_set_reproduces_the_qp_solution():
+    P, q, A, b, sol = qp(1.0)
+    act = ActiveSetQP(P, q, A, b, 1, 6, np.array(sol.s), np.array(sol.z))
+    assert act.active.size >= 1  # x_0 = 1 is at its bound
+    again = act.solve(b)
+    np.testing.assert_allclose(again.x, sol.x, atol=1e-6)
+    # a small move of the equality keeps the active set: same answer as a full solve
+    P, q, A, b2, sol2 = qp(1.1)
+    moved = act.solve(b2)
+    assert moved is not None
+    np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
+
+
+def test_a_move_that_violates_an_inactive_constraint_is_refused():
+    P, q, A, b, sol = qp(1.0)
+    act = ActiveSetQP(P, q, A, b, 1, 6, np.array(sol.s), np.array(sol.z))
+    _, _, _, b_far, _ = qp(8.0)  # pushes the free x above their bound 1
+    assert act.solve(b_far) is None
+
+
+def test_subproblem_correction_equals_a_full_solve():
+    spec = brachistochrone().freeze()
+    loop = _Loop(spec, Grid.uniform(11), sr.Options(max_iterations=3),
+                 spec.merged_parameters(None), None)
+    loop.run()
+    sub = loop.sub
+    sub.solve({})
+    c = np.array(sub.P["c"].value)
+    sub.set_parameters({"c": c + 1e-8})
+    corrected = sub.solve({}, correction=True)
+    assert corrected.method == "active-set"
+    sub._last = None  # force Clarabel on the same data
+    full = sub.solve({})
+    assert full.method == "clarabel"
+    # Clarabel's interior-point answer sits ~1e-6 off the vertex the active set describes
+    np.testing.assert_allclose(corrected.X, full.X, atol=1e-5)
+    np.testing.assert_allclose(corrected.U, full.U, atol=1e-5)
+    # a larger move over-determines this vertex-like solution: refused, Clarabel solves
+    sub.set_parameters({"c": c + 1e-4})
+    assert sub.solve({}, correction=True).method == "clarabel"
