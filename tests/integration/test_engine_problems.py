@@ -12,50 +12,23 @@ import re
 import cvxpy as cp
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
 import scvx_reentry as sr
+from problems.brachistochrone import brachistochrone, cycloid
 
 
-# --- brachistochrone ---------------------------------------------------------------------------
+# --- brachistochrone (problems/brachistochrone.py) --------------------------------------------
 def brachistochrone_model() -> sr.Model:
-    # exactly the model of the docstring of scvx_reentry/model/builder.py
-    m = sr.Model("brachistochrone")
-    m.state("x", bounds=(0, 20), initial=0.0, final=10.0, scale=10)
-    m.state("y", bounds=(-20, 0), initial=0.0, final=-5.0, scale=10)
-    m.state("v", bounds=(0, 30), initial=0.0, scale=10)
-    m.control("theta", bounds=(0, np.pi))
-    m.final_time(bounds=(0.1, 10), guess=2.0)
-    m.dynamics(lambda s, c, p: {"x": s.v * np.sin(c.theta),
-                                "y": -s.v * np.cos(c.theta),
-                                "v": 9.81 * np.cos(c.theta)})
-    m.minimize(m.tf)
-    return m
+    return brachistochrone()
 
 
-def cycloid(xf: float, yf: float, g: float):
-    """Analytic brachistochrone from rest at the origin to (xf, yf), yf < 0.
-
-    Reference: the cycloid solution of Johann Bernoulli's problem (1696), e.g. Bryson &
-    Ho, "Applied Optimal Control" (1975), brachistochrone example. The curve is
-    x = R (phi - sin phi), y = -R (1 - cos phi), traversed with phi = t sqrt(g/R); the
-    end parameter solves (phi - sin phi)/(1 - cos phi) = xf/(-yf), and R = -yf/(1 - cos
-    phi_f), T = phi_f sqrt(R/g). Along it the velocity direction (sin theta, -cos theta)
-    is parallel to (1 - cos phi, -sin phi), i.e. theta = phi/2.
-    """
-    phi_f = brentq(lambda p: (p - math.sin(p)) / (1 - math.cos(p)) - xf / (-yf),
-                   1e-3, 2 * math.pi - 1e-3, xtol=1e-15)
-    R = -yf / (1 - math.cos(phi_f))
-    return phi_f, R, phi_f * math.sqrt(R / g)
-
-
-@pytest.fixture(scope="module")
-def brachistochrone():
+@pytest.fixture(scope="module", name="brachistochrone_solution")
+def _brachistochrone_solution():
     return sr.solve(brachistochrone_model(), nodes=51)
 
 
-def test_brachistochrone_free_final_time(brachistochrone):
-    sol = brachistochrone
+def test_brachistochrone_free_final_time(brachistochrone_solution):
+    sol = brachistochrone_solution
     assert sol.status is sr.Status.CONVERGED, sol.message
     phi_f, R, T = cycloid(10.0, -5.0, 9.81)
     assert T == pytest.approx(1.80130, abs=5e-6)  # the reference value itself

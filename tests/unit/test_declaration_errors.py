@@ -16,24 +16,9 @@ import numpy as np
 import pytest
 
 import scvx_reentry as sr
+from problems.brachistochrone import brachistochrone
+from problems.brachistochrone import dynamics as _dynamics
 from scvx_reentry import GuessError, ModelError, ModelTypeError, OptionsError
-
-
-def brachistochrone(name: str = "brachistochrone", dynamics=None) -> sr.Model:
-    m = sr.Model(name)
-    m.state("x", bounds=(0, 20), initial=0.0, final=10.0, scale=10, units="m")
-    m.state("y", bounds=(-20, 0), initial=0.0, final=-5.0, scale=10, units="m")
-    m.state("v", bounds=(0, 30), initial=0.0, scale=10, units="m/s")
-    m.control("theta", bounds=(0, np.pi), units="rad")
-    m.parameter("g", 9.81, units="m/s^2")
-    m.final_time(bounds=(0.1, 10), guess=2.0)
-    m.dynamics(dynamics or _dynamics)
-    m.minimize(m.tf)
-    return m
-
-
-def _dynamics(s, c, p):
-    return {"x": s.v * np.sin(c.theta), "y": -s.v * np.cos(c.theta), "v": p.g * np.cos(c.theta)}
 
 
 def _with_dynamics(fun, **kw):
