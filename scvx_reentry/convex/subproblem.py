@@ -259,7 +259,8 @@ class Subproblem:
         self.compile_time: float | None = None  # set by the first solve
         self.solves = 0
         self._last = None  # data, solution, chain, inverse data and c of the last solve
-        self._active: ActiveSetQP | None = None  # its KKT system, factorized on demand
+        # its KKT system, factorized on demand (False: not usable for this solution)
+        self._active: ActiveSetQP | None | bool = None
         self._c_map = None  # how c enters the constraint vector (found on first use)
 
     @property
@@ -395,7 +396,16 @@ class Subproblem:
         cmap = self._c_to_b()
         if cmap is None:
             return None
+        if self._active is False:
+            return None
         if self._active is None:
+            sl, z = np.asarray(raw.s), np.asarray(raw.z)
+            lo, hi = dims.zero, dims.zero + dims.nonneg
+            if dims.zero + int(np.count_nonzero(sl[lo:hi] < z[lo:hi])) >= data["A"].shape[1]:
+                # as many active rows as variables: a vertex, which any change of b moves
+                # off; Clarabel it is (saves a factorization that would be refused)
+                self._active = False
+                return None
             try:
                 self._active = ActiveSetQP(data["P"], data["c"], data["A"], last["b"],
                                            dims.zero, dims.nonneg, np.asarray(raw.s),
