@@ -301,11 +301,10 @@ class Subproblem:
                 if raw is None:
                     data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
                                                                      solver_opts=opts)
-                    # warm_start=True keeps the Clarabel solver object and updates its
-                    # data in place (Clarabel itself ignores the previous iterate): this
-                    # saves the solver setup, 10-20 ms of each solve at N = 100
-                    raw = chain.solver.solve_via_data(data, True, False, opts,
-                                                      solver_cache=self.problem._solver_cache)
+                    # a new Clarabel solver every time: reusing the solver object and
+                    # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
+                    # but made the answers depend on the problems solved before
+                    raw = chain.solver.solve_via_data(data, False, False, opts)
                     # CVXPY refills the arrays of data in place on its next call: copy b
                     self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
                                       b=np.array(data["b"], float),
