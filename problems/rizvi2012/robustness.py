@@ -1,0 +1,194 @@
+"""Robust convergence: the same case from 20 different initial guesses.
+
+Run ``python -m problems.rizvi2012.robustness [--cases WB_inf WB_1] [--guesses 20]
+[--seed 2012] [--out docs]``: solves each case from ``--guesses`` guesses made by
+:func:`random_guess` (seeded, so the run is reproducible) with the study's options and grid,
+and writes ``docs/robustness.md`` and ``docs/figures/rizvi2012/robustness.png``: status,
+crossrange, iterations and time of every run, and the spread of the converged crossranges
+around the independent IPOPT reference (tests/reference/data).
+
+The guesses need no knowledge of the answer:
+
+* ``simulation`` (half of them): a forward simulation at constant angle of attack
+  alpha ~ U(5, 25) deg and bank sigma ~ U(-60, -5) deg, switched at a speed of
+  U(1.5, 3) times the terminal speed to a straight-line blend to the terminal state
+  (:func:`scvx_reentry.reentry.constant_control_guess`);
+* ``linear`` (the other half): every state linear in time from the entry state to the
+  terminal state, with the free final longitude and latitude drawn from U(0, 0.15) rad, the
+  final time from U(300, 900) s and constant controls alpha ~ U(5, 25) deg,
+  sigma ~ U(-60, -5) deg.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+from scvx_reentry import Guess, physics, reentry, solve
+from scvx_reentry.transcription import Grid
+
+from .cases import CASES, Case
+from .study import GRID_CLUSTERING, STUDY_OPTIONS, build
+
+__all__ = ["random_guess", "run"]
+
+DEG = np.pi / 180
+REFERENCE = Path(__file__).resolve().parents[2] / "tests" / "reference" / "data"
+
+
+def random_guess(rng: np.random.Generator, vehicle, kind: str) -> Guess:
+    """One random initial guess of the study's entry (see the module docstring)."""
+    alpha = rng.uniform(5, 25) * DEG
+    sigma = rng.uniform(-60, -5) * DEG
+    if kind == "simulation":
+        return reentry.constant_control_guess(vehicle, alpha=alpha, sigma=sigma,
+                                              blend_speed_factor=rng.uniform(1.5, 3.0))
+    if kind != "linear":
+        raise ValueError(f"guess kind {kind!r}: must be 'simulation' or 'linear'")
+    entry, term = reentry.EntryConditions(), reentry.TerminalConditions()
+    R = physics.R_EARTH
+    tf = rng.uniform(300, 900)
+    t = np.linspace(0.0, tf, 50)
+    s = t / tf
+    start = dict(r=R + entry.h, theta=entry.theta, phi=entry.phi, V=entry.V,
+                 gamma=entry.gamma, psi=entry.psi)
+    end = dict(r=R + term.h, theta=rng.uniform(0, 0.15), phi=rng.uniform(0, 0.15),
+               V=term.V, gamma=term.gamma, psi=entry.psi)
+    states = {k: start[k] + (end[k] - start[k]) * s for k in start}
+    controls = dict(alpha=np.full_like(t, alpha), sigma=np.full_like(t, sigma))
+    return Guess(t=t, states=states, controls=controls)
+
+
+def _reference_crossrange(case: Case) -> float:
+    lim = "inf" if case.heat_limit_MW is None else f"{case.heat_limit_MW:.1f}"
+    data = json.loads((REFERENCE / f"rizvi2012_{case.vehicle}_{lim}.json").read_text())
+    return float(data["Rcross_km"])
+
+
+def run(case: Case, guesses: int, seed: int, nodes: int = 100) -> list[dict]:
+    """Solve ``case`` from ``guesses`` random guesses; one dict per run."""
+    model, _, veh = build(case)
+    spec = model.freeze()
+    tau = Grid.clustered(nodes, GRID_CLUSTERING).tau
+    rng = np.random.default_rng([seed, CASES.index(case)])
+    rows = []
+    for i in range(guesses):
+        kind = "simulation" if i % 2 == 0 else "linear"
+        guess = random_guess(rng, veh, kind)
+        t0 = time.perf_counter()
+        sol = solve(spec, nodes=tau, guess=guess, options=STUDY_OPTIONS)
+        rows.append(dict(case=case.name, run=i, kind=kind, status=sol.status.value,
+                         Rcross_km=float(physics.crossrange(sol["phi"][-1]) / 1e3),
+                         iterations=sol.iterations, solve_s=time.perf_counter() - t0,
+                         message=sol.message if not sol.success else ""))
+        r = rows[-1]
+        print(f"  {case.name} run {i:2d} ({kind:10s}): {r['status']:15s} "
+              f"R_cross {r['Rcross_km']:8.2f} km, {r['iterations']:3d} it, "
+              f"{r['solve_s']:5.1f} s", flush=True)
+    return rows
+
+
+def _git() -> str:
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True).stdout.strip()
+        return head + (" (with uncommitted changes)" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def write_docs(results: dict, out: Path, command: str, seed: int) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_dir = out / "figures" / "rizvi2012"
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 3.6), squeeze=False)
+    lines = ["# Robust convergence from 20 initial guesses", "",
+             f"Generated by `{command}` at commit {_git()} (seed {seed}). Each case of the "
+             "seed study is solved at N = 100 clustered nodes with the study's options "
+             "(library defaults) from random initial guesses made by "
+             "`problems.rizvi2012.robustness.random_guess`: half are forward simulations "
+             "at a random constant angle of attack and bank, half are straight lines "
+             "between the entry and terminal states with a random final time and random "
+             "final longitude and latitude (see the module docstring for the "
+             "distributions). A run counts as a success when it ends CONVERGED with a "
+             "crossrange within 0.5 % of the independent IPOPT reference "
+             "(tests/reference/data, N = 400).", ""]
+    for ax, (name, (case, rows)) in zip(axes[0], results.items()):
+        ref = _reference_crossrange(case)
+        conv = [r for r in rows if r["status"] == "converged"]
+        ok = [r for r in conv if abs(r["Rcross_km"] / ref - 1) <= 5e-3]
+        dev = np.array([100 * (r["Rcross_km"] / ref - 1) for r in conv])
+        its = np.array([r["iterations"] for r in conv])
+        secs = np.array([r["solve_s"] for r in conv])
+        lines += [f"## {name}", "",
+                  f"**{len(ok)} of {len(rows)}** runs converged within 0.5 % of the reference "
+                  f"crossrange {ref:.1f} km; {len(conv)} ended CONVERGED."]
+        if conv:
+            lines += [f"Converged runs: crossrange deviation from the reference "
+                      f"{dev.min():+.3f} % to {dev.max():+.3f} % (median {np.median(dev):+.3f} "
+                      f"%), iterations {its.min()}-{its.max()} (median {int(np.median(its))}), "
+                      f"solve time {secs.min():.1f}-{secs.max():.1f} s (median "
+                      f"{np.median(secs):.1f} s)."]
+        lines += ["", "| run | guess | status | R_cross km | vs reference | iterations | time s |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in rows:
+            lines.append(f"| {r['run']} | {r['kind']} | {r['status']} | {r['Rcross_km']:.2f} | "
+                         f"{100 * (r['Rcross_km'] / ref - 1):+.3f} % | {r['iterations']} | "
+                         f"{r['solve_s']:.1f} |")
+        bad = [r for r in rows if r["status"] != "converged"]
+        if bad:
+            lines += ["", "Runs that did not converge:", ""]
+            lines += [f"* run {r['run']} ({r['kind']}): {r['status']}: {r['message'][:300]}"
+                      for r in bad]
+        lines.append("")
+        colors = ["tab:green" if r in ok else "tab:red" for r in rows]
+        ax.scatter([r["run"] for r in rows],
+                   [100 * (r["Rcross_km"] / ref - 1) for r in rows], c=colors)
+        ax.axhspan(-0.5, 0.5, color="0.9")
+        ax.set_xlabel("run (even: simulation guess, odd: linear guess)")
+        ax.set_ylabel("R_cross vs IPOPT reference, %")
+        ax.set_title(f"{name}: {len(ok)}/{len(rows)} within 0.5 %")
+    fig.tight_layout()
+    fig.savefig(fig_dir / "robustness.png", dpi=110)
+    plt.close(fig)
+    lines += ["![crossrange of every run](figures/rizvi2012/robustness.png)", ""]
+    path = out / "robustness.md"
+    path.write_text("\n".join(lines))
+    return path
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--cases", nargs="*", default=["WB_inf", "WB_1"])
+    p.add_argument("--guesses", type=int, default=20)
+    p.add_argument("--seed", type=int, default=2012)
+    p.add_argument("--out", default="docs")
+    p.add_argument("--json", default=None, help="also write the raw rows here")
+    args = p.parse_args(argv)
+    by_name = {c.name: c for c in CASES}
+    results = {}
+    for name in args.cases:
+        case = by_name[name]
+        print(f"{name}: {args.guesses} guesses", flush=True)
+        results[name] = (case, run(case, args.guesses, args.seed))
+    if args.json:
+        Path(args.json).write_text(json.dumps({k: v[1] for k, v in results.items()}, indent=2))
+    cmd = "python -m problems.rizvi2012.robustness " + " ".join(argv if argv else [])
+    path = write_docs(results, Path(args.out), cmd.strip(), args.seed)
+    print(f"written {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
