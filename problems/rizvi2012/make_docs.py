@@ -803,11 +803,14 @@ def page_convergence(records, hdr) -> str:
            "`radius`: the trust radius r of the controls and t_f (the states' radius is "
            f"{opts.state_radius_factor:g} r).",
            "- `rho`: actual / predicted decrease of J. Below "
-           f"{opts.rho0:g} the candidate is rejected (`acc` no) and r halves; below "
-           f"{opts.rho1:g} it is accepted and r halves; above {opts.rho2:g} r doubles (cap "
-           f"{opts.radius_max:g}).",
+           f"{opts.rho0:g} the candidate is rejected (`acc` no) and r becomes half the step "
+           f"taken; below {opts.rho1:g} it is accepted and r becomes half the step taken; "
+           f"above {opts.rho2:g} r doubles if the step reached the trust-region boundary "
+           f"(cap {opts.radius_max:g}).",
            "- `soc`: yes when the candidate came from a second-order correction (the "
            "subproblem re-solved with the candidate's linearization errors).",
+           "- `ls`: 1, or the fraction (0.5, 0.25) of a rejected step that backtracking "
+           "accepted instead.",
            "- `disc ms`, `solve ms`, `cvxpy ms`: time to linearize and discretize, inside "
            "Clarabel, and in CVXPY around it (the first row includes compilation).\n",
            "The plot shows, per iteration on log axes, |objective - final| / |final|, the "
@@ -822,14 +825,15 @@ def page_convergence(records, hdr) -> str:
            f"tol_step = {opts.tol_step:g}). Note that `step` is the largest change over the "
            "states too, whose box is state_radius_factor * r: a step/radius ratio of "
            f"{opts.state_radius_factor:g} means the states sit on their trust-region boundary.\n",
-           "**A failing run** keeps nonzero virtual controls or buffers however small the step "
-           "gets. By design (docs/algorithm.md, section 9) the penalty weights then grow x"
-           f"{opts.penalty_growth:g} at each stationary point up to w_max = {opts.w_max:g} and "
-           "the solve ends INFEASIBLE with a report naming the constraints that cannot be met; "
-           "but the weights grow only after a *small* step (interior, tiny predicted decrease, "
-           "or below tol_step), so if the steps keep hitting the trust-region boundary the radius "
-           "shrinks through rejections instead and the solve ends STALLED, with the same kind of "
-           "report. What the failing case of this run did is described under it below.\n",
+           "**A failing run** keeps nonzero virtual controls or buffers. By design "
+           "(docs/algorithm.md, section 9) the penalty weights then grow x"
+           f"{opts.penalty_growth:g} at a stationary point (a small step) or after "
+           f"{opts.stall_iterations} iterations of less than {100 * opts.stall_decrease:g} % "
+           "progress (the stall test), and the solve ends INFEASIBLE when that increase does "
+           "not halve the sum of virtual controls and buffers, or at w_max = "
+           f"{opts.w_max:g}, with a report naming the constraints that cannot be met and the "
+           "limits that are active. What the failing case of this run did is described under "
+           "it below.\n",
            "## Summary\n"]
     rows = []
     for r in study:

@@ -65,7 +65,7 @@ class SubproblemResult:
     s: np.ndarray | None = None
     s_int: np.ndarray | None = None  # interior buffers (N-1, q P)
     lam: np.ndarray | None = None  # multipliers of the dynamics (N-1, n), scaled
-    solve_time: float = 0.0  # Clarabel's own time (s)
+    solve_time: float = 0.0  # time solving the QP (s): Clarabel's own, or the active-set KKT
     wall_time: float = 0.0  # whole cvxpy solve call (s)
     iterations: int = 0
     method: str = "clarabel"  # or "active-set" (a correction re-solved on the active set)
@@ -295,7 +295,9 @@ class Subproblem:
                 warnings.filterwarnings("ignore", "Reading from a sparse CVXPY",
                                         RuntimeWarning)
                 if correction and self._last is not None:
+                    t_as = time.perf_counter()
                     raw = self._active_set_solve()
+                    t_as = time.perf_counter() - t_as
                     if raw is not None:
                         method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
                 if raw is None:
@@ -325,7 +327,7 @@ class Subproblem:
         solve_time = float(sol.attr.get("solve_time") or 0.0)
         iters = int(sol.attr.get("num_iters") or 0)
         if method == "active-set":
-            solve_time = 0.0  # no Clarabel time: the KKT solve counts as overhead
+            solve_time = t_as  # the QP was solved by the KKT factorization and solve
         if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             status = SubproblemStatus.SOLVED if st == cp.OPTIMAL else SubproblemStatus.INACCURATE
             pv = sol.primal_vars

@@ -39,7 +39,9 @@ class IterationRecord:
     subproblem : str
         Clarabel status as mapped.
     t_discretize, t_solver, t_cvxpy : float
-        Seconds in linearization/discretization, inside Clarabel, and in CVXPY around it.
+        Seconds in linearization/discretization, solving the QPs (inside Clarabel, and the
+        factorization and solve of corrections re-solved on the active set), and in CVXPY
+        around them.
     solver_iterations : int
     corrected : bool
         Whether the candidate came from the second-order-corrected subproblem.
