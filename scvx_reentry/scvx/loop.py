@@ -294,7 +294,11 @@ class _Loop:
                     (inside and -round_off(J_ref) <= J_ref - L
                      <= opts.tol_cost * max(1.0, abs(J_ref))))
                 stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c)
-                if not bad and (small or stalled):
+                # a trust region collapsing on an infeasible reference: no step of the
+                # penalty function is left, a stationary point for the infeasibility test
+                collapsed = (not accepted and new_radius < opts.radius_min
+                             and (vmax > opts.tol_virtual or smax > opts.tol_buffer))
+                if not bad and (small or stalled or collapsed):
                     feasible = (vmax <= opts.tol_virtual and smax <= opts.tol_buffer
                                 and defect <= opts.tol_defect and violation <= opts.tol_buffer)
                     if feasible and small:
@@ -303,7 +307,8 @@ class _Loop:
                                             lin, res)
                     if not feasible:
                         why = ("stationary" if small else
-                               f"stalled for {opts.stall_iterations} iterations")
+                               f"stalled for {opts.stall_iterations} iterations" if stalled
+                               else "trust region collapsed")
                         measure = float(np.abs(res.nu).sum() + _buffers(res).sum())
                         w = max(self.w_virtual, self.w_buffer)
                         prev = self.infeasible_measure
@@ -326,7 +331,8 @@ class _Loop:
                                 self.ref, lin, ref_res = cand, lin_c, res
                             J_ref = self._cost(lin)
                             self.stall = []
-                            radius = max(radius, opts.radius_initial * 1e-2)
+                            radius = max(new_radius if accepted else radius,
+                                         opts.radius_initial * 1e-2)
                             continue
                         if accepted:
                             self.ref, lin, ref_res = cand, lin_c, res
