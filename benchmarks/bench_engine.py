@@ -49,7 +49,8 @@ def main():
         outside = np.array([r.t_discretize + r.t_cvxpy for r in h])
         print(f"  N={N}: first solve compile (DPP canonicalization + first Clarabel call) "
               f"{sol.timing['compile_s']:.2f} s")
-        print(f"  N={N}: per iteration (median of {len(h)}): Clarabel {1e3 * np.median(clar):.1f} ms, "
+        print(f"  N={N}: per iteration (median of {len(h)}): QP solves (Clarabel calls incl. setup, "
+              f"active-set corrections) {1e3 * np.median(clar):.1f} ms, "
               f"outside Clarabel {1e3 * np.median(outside):.1f} ms "
               f"({100 * np.median(outside / clar):.0f} % of Clarabel)")
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,

@@ -65,10 +65,38 @@ class SubproblemResult:
     s: np.ndarray | None = None
     s_int: np.ndarray | None = None  # interior buffers (N-1, q P)
     lam: np.ndarray | None = None  # multipliers of the dynamics (N-1, n), scaled
-    solve_time: float = 0.0  # time solving the QP (s): Clarabel's own, or the active-set KKT
+    solve_time: float = 0.0  # time solving the QP (s): the Clarabel call (setup and solve),
+    # or the active-set KKT factorization and solve
     wall_time: float = 0.0  # whole cvxpy solve call (s)
     iterations: int = 0
     method: str = "clarabel"  # or "active-set" (a correction re-solved on the active set)
+
+
+class _SparseParameter(cp.Parameter):
+    """A sparse Parameter whose dense ``value`` is built once per assignment: CVXPY reads
+    ``value`` of every Parameter before each solve (to test it for None), which for the
+    (K a, K b) block families meant allocating and filling several MB every solve."""
+
+    _dense = None
+
+    def save_value(self, val, sparse_path=False) -> None:
+        self._dense = None
+        super().save_value(val, sparse_path)
+
+    @property
+    def value(self):
+        if self._value is None:
+            return None
+        if self._dense is None:
+            with warnings.catch_warnings():
+                warnings.filterwarnings("ignore", "Reading from a sparse CVXPY",
+                                        RuntimeWarning)
+                self._dense = cp.Parameter.value.fget(self)
+        return self._dense
+
+    @value.setter
+    def value(self, val) -> None:
+        cp.Parameter.value.fset(self, val)
 
 
 class BlockParameter:
@@ -89,7 +117,7 @@ class BlockParameter:
         self.rows = k * a + np.tile(ii, K)
         self.cols = k * b + np.tile(jj, K)
         self.shape = (K * a, K * b)
-        self.param = cp.Parameter(self.shape, name=name, sparsity=(self.rows, self.cols))
+        self.param = _SparseParameter(self.shape, name=name, sparsity=(self.rows, self.cols))
 
     def apply(self, V) -> cp.Expression:
         """``(K, a)`` expression of the rows ``A_k V[k]`` of a ``(K, b)`` expression."""
@@ -288,7 +316,7 @@ class Subproblem:
         """
         t0 = time.perf_counter()
         opts = {**CLARABEL_DEFAULTS, **settings}
-        method, raw = "clarabel", None
+        method, raw, t_cl = "clarabel", None, 0.0
         try:
             with warnings.catch_warnings():
                 # CVXPY reads the sparse parameters densely when it updates them
@@ -306,7 +334,9 @@ class Subproblem:
                     # a new Clarabel solver every time: reusing the solver object and
                     # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
                     # but made the answers depend on the problems solved before
+                    t_cl = time.perf_counter()
                     raw = chain.solver.solve_via_data(data, False, False, opts)
+                    t_cl = time.perf_counter() - t_cl
                     # CVXPY refills the arrays of data in place on its next call: copy b
                     self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
                                       b=np.array(data["b"], float),
@@ -324,7 +354,9 @@ class Subproblem:
             self.compile_time = wall
         self.solves += 1
         st = sol.status
-        solve_time = float(sol.attr.get("solve_time") or 0.0)
+        # Clarabel's setup (equilibration, KKT structure) and solve: the whole call, where
+        # Clarabel's own solve_time leaves the setup out
+        solve_time = t_cl if method == "clarabel" else 0.0
         iters = int(sol.attr.get("num_iters") or 0)
         if method == "active-set":
             solve_time = t_as  # the QP was solved by the KKT factorization and solve

@@ -111,3 +111,12 @@ def test_waverider_at_5_MW_is_infeasible_with_the_reason():
     assert "heat_rate" in sol.message
     assert any(e["kind"] in ("dynamics", "path") for e in sol.report)
     assert any(e["kind"] == "active" and e["constraint"] == "heat_rate" for e in sol.report)
+
+
+def test_wing_body_at_half_a_MW_is_infeasible_with_the_reason():
+    # IPOPT (tests/reference, --min-peak): the wing-body's minimum achievable peak heat
+    # rate on this entry is 0.898 MW/m^2, so 0.5 MW/m^2 must end INFEASIBLE
+    sol, veh = solve_case(Case("WB", 0.5), nodes=100)
+    assert sol.status is sr.Status.INFEASIBLE, sol.message
+    assert "heat_rate" in sol.message
+    assert any(e["kind"] == "active" and e["constraint"] == "heat_rate" for e in sol.report)
