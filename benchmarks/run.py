@@ -486,7 +486,7 @@ def evaluate_goals(data: dict) -> list[dict]:
         parts.append(f"{p}: ({1e3 * ss['t_discretize'] / it:.1f} + {1e3 * ss['t_cvxpy'] / it:.1f}) ms vs "
                      f"{1e3 * ss['t_solver'] / it:.1f} ms = **{ss['outside_pct']:.0f} %**")
     goals.append(dict(goal=f"(2) per iteration at N = {GOAL_N}: discretization + CVXPY overhead < {GOAL_OUTSIDE:g} % "
-                           "of Clarabel's own time", value="; ".join(parts) or "needs N = 100",
+                           "of the QP solve time (Clarabel calls and active-set corrections)", value="; ".join(parts) or "needs N = 100",
                       verdict=verdict(oks)))
     # (3)
     parts, oks = [], []
@@ -653,7 +653,8 @@ def render(data: dict, out: Path) -> Path:
         "declaration or the guess simulation), median of the R solves; if a timed solve was not cached its compile "
         "is subtracted. Split of a solve: discretization = sum of the history's `t_discretize`, CVXPY overhead = "
         "sum of `t_cvxpy` (CVXPY's parameter update, problem data and result unpacking around Clarabel), Clarabel = "
-        "sum of `t_solver` (Clarabel's own solve time), other = the rest of `total_s` (the loop's bookkeeping, "
+        "sum of `t_solver` (the QP solves: each Clarabel call including its setup, and the second-order corrections "
+        "re-solved on the active set by one KKT factorization, scvx_reentry/convex/active_set.py), other = the rest of `total_s` (the loop's bookkeeping, "
         "cost evaluation, BFGS updates, ...); means over the R solves. Rejected = history records with "
         "`accepted == False`.")
     L.append(
