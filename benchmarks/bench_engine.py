@@ -49,10 +49,14 @@ def main():
         outside = np.array([r.t_discretize + r.t_cvxpy for r in h])
         print(f"  N={N}: first solve compile (DPP canonicalization + first Clarabel call) "
               f"{sol.timing['compile_s']:.2f} s")
+        kkt = np.array([r.t_active_set for r in h])
         print(f"  N={N}: per iteration (median of {len(h)}): QP solves (Clarabel calls incl. setup, "
               f"active-set corrections) {1e3 * np.median(clar):.1f} ms, "
-              f"outside Clarabel {1e3 * np.median(outside):.1f} ms "
-              f"({100 * np.median(outside / clar):.0f} % of Clarabel)")
+              f"outside them {1e3 * np.median(outside):.1f} ms "
+              f"({100 * np.median(outside / clar):.0f} %)")
+        print(f"  N={N}: counting the active-set corrections as outside: Clarabel calls "
+              f"{1e3 * np.median(clar - kkt):.1f} ms, outside {1e3 * np.median(outside + kkt):.1f} ms "
+              f"({100 * np.median((outside + kkt) / (clar - kkt)):.0f} %)")
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,
                      parameters={"qdot_max": 1.0e6, "q_max": 300e3})
         print(f"  N={N}: second solve, other parameter values: cached subproblem = "

@@ -200,7 +200,7 @@ class _Loop:
                 rho = -np.inf if bad else ratio(J_ref - J_c, J_ref - L, J_ref)
                 t_solver, t_cvxpy = res.solve_time, max(res.wall_time - res.solve_time, 0.0)
                 corrected = False
-                solves = 1
+                solves, t_kkt = 1, 0.0
                 # second-order corrections: re-solve with each interval's linearization
                 # error at the latest candidate added to c_k (same reference, same
                 # prediction L); keep the best ratio
@@ -213,6 +213,8 @@ class _Loop:
                     sub.set_parameters({"c": c_used})
                     res_j = self._solve_subproblem(settings, correction=True)
                     solves += res_j.method == "clarabel"
+                    if res_j.method == "active-set":
+                        t_kkt += res_j.solve_time
                     t_solver += res_j.solve_time
                     t_cvxpy += max(res_j.wall_time - res_j.solve_time, 0.0)
                     if res_j.status is SubproblemStatus.FAILED:
@@ -283,7 +285,7 @@ class _Loop:
                     radius=radius, accepted=accepted, subproblem=res.status.value,
                     t_discretize=t_disc, t_solver=t_solver, t_cvxpy=t_cvxpy,
                     solver_iterations=res.iterations, corrected=corrected,
-                    step_length=step_length, solves=solves)
+                    step_length=step_length, solves=solves, t_active_set=t_kkt)
                 self.history.append(rec)
                 self._say(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the

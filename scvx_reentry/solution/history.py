@@ -48,6 +48,9 @@ class IterationRecord:
     step_length : float
         Fraction of the subproblem's step taken: 1, or the backtracking factor (0.5,
         0.25, ...) when the full step failed the ratio test and a shorter one passed.
+    t_active_set : float
+        Part of ``t_solver`` spent on corrections re-solved on the active set (KKT
+        factorization and solve, not Clarabel).
     solves : int
         Clarabel solves of this iteration: 1, plus the second-order corrections that could
         not be re-solved on the active set of the previous solution
@@ -75,6 +78,7 @@ class IterationRecord:
     corrected: bool = False
     step_length: float = 1.0
     solves: int = 1
+    t_active_set: float = 0.0
 
     def as_dict(self) -> dict:
         return asdict(self)
