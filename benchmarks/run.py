@@ -457,6 +457,13 @@ def evaluate_goals(data: dict) -> list[dict]:
             return "not measured"
         return "PASS" if all(vals) else "MISS"
 
+    def at_goal_n():
+        """``(case, record, stats)`` of every seed case measured at N = GOAL_N."""
+        for p in seeds:
+            s = scvx.get((p, GOAL_N))
+            if s is not None:
+                yield p, s, scvx_stats(s)
+
     # (1)
     parts, oks = [], []
     for p in seeds:
@@ -476,11 +483,7 @@ def evaluate_goals(data: dict) -> list[dict]:
                       value="; ".join(parts) or "needs scvx and the peer at N = 100", verdict=verdict(oks)))
     # (2)
     parts, oks = [], []
-    for p in seeds:
-        s = scvx.get((p, GOAL_N))
-        if s is None:
-            continue
-        ss = scvx_stats(s)
+    for p, s, ss in at_goal_n():
         it = max(ss["iterations"], 1)
         oks.append(ss["outside_pct"] < GOAL_OUTSIDE)
         parts.append(f"{p}: ({1e3 * ss['t_discretize'] / it:.1f} + {1e3 * ss['t_cvxpy'] / it:.1f}) ms vs "
@@ -516,11 +519,7 @@ def evaluate_goals(data: dict) -> list[dict]:
                       value="; ".join(parts) or "needs a seed case", verdict=verdict(oks)))
     # (5)
     parts, oks = [], []
-    for p in seeds:
-        s = scvx.get((p, GOAL_N))
-        if s is None:
-            continue
-        ss = scvx_stats(s)
+    for p, s, ss in at_goal_n():
         oks.append(ss["success"] and ss["iterations"] <= GOAL_ITERS)
         parts.append(f"{p}: **{ss['iterations']}** ({ss['status']})")
     goals.append(dict(goal=f"(5) seed cases converge in at most {GOAL_ITERS} SCvx iterations at N = {GOAL_N}",
