@@ -727,6 +727,15 @@ def check_dynamics_output(out, spec: ProblemSpec, K: int, item: str = "dynamics"
         raise ModelError(f"{item} returned unknown name(s) {unknown}; declared states: "
                          f"{list(names)}")
     F = np.empty((len(names), K))
+    try:  # fast path of the SCvx loop: numeric arrays (K,) or scalars
+        for i, k in enumerate(names):
+            v = out[k]
+            if not isinstance(v, (np.ndarray, float, int, np.floating, np.integer)):
+                raise TypeError
+            F[i] = v.real if np.iscomplexobj(v) else v
+        return F
+    except (TypeError, ValueError):
+        pass  # the checks below name the item and the rule
     for i, k in enumerate(names):
         val = _numeric(out[k], f"{item}: derivative of {k!r}", f"an array ({K},) or a scalar")
         if np.iscomplexobj(val):
