@@ -173,11 +173,12 @@ class _Loop:
         ref_res = None  # the subproblem result that produced the current reference
         try:
             for it in range(1, opts.max_iterations + 1):
+                chol = self._chol()  # the quasi-Newton blocks of this iteration's model
                 sub.set_parameters(iteration_values(sub, sc, self.ref, lin, radius,
                                                     self.w_virtual, self.w_buffer,
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
-                                                    self._chol(), bounds))
+                                                    chol, bounds))
                 res = self._solve_subproblem(settings)
                 if res.status is SubproblemStatus.FAILED:
                     failures += 1
@@ -192,7 +193,6 @@ class _Loop:
                 failures = 0
                 last = res
                 cand, lin_c, bad, J_c, dZ, dtf, step, t_disc = self._candidate(res)
-                chol = self._chol()
                 Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
                 L = linear_cost(lin, dZ, dtf, sc.z_scale, sc.tf_scale, res.nu, _buffers(res),
                                 self.w_virtual, self.w_buffer,
@@ -314,34 +314,30 @@ class _Loop:
                         measure = float(np.abs(res.nu).sum() + _buffers(res).sum())
                         w = max(self.w_virtual, self.w_buffer)
                         prev = self.infeasible_measure
+                        if accepted:
+                            self.ref, lin, ref_res = cand, lin_c, res
                         if prev is not None and measure > 0.5 * prev[1]:
-                            if accepted:
-                                self.ref, lin, ref_res = cand, lin_c, res
                             return self._finish(
                                 Status.INFEASIBLE,
                                 f"{why} with nonzero virtual controls or buffers after {it} "
                                 f"iterations; raising the penalty weights from {prev[0]:.3g} "
                                 f"to {w:.3g} reduced their sum only from {prev[1]:.3g} to "
-                                f"{measure:.3g} (scaled)", lin, ref_res if not accepted else res)
-                        if w < opts.w_max:
-                            self.infeasible_measure = (w, measure)
-                            self.w_virtual = min(self.w_virtual * opts.penalty_growth, opts.w_max)
-                            self.w_buffer = min(self.w_buffer * opts.penalty_growth, opts.w_max)
-                            self._say(f"      {why} but infeasible: penalty weights -> "
-                                      f"{self.w_virtual:.3g}, {self.w_buffer:.3g}")
-                            if accepted:
-                                self.ref, lin, ref_res = cand, lin_c, res
-                            J_ref = self._cost(lin)
-                            self.stall = []
-                            radius = max(new_radius if accepted else radius,
-                                         opts.radius_initial * 1e-2)
-                            continue
-                        if accepted:
-                            self.ref, lin, ref_res = cand, lin_c, res
-                        return self._finish(Status.INFEASIBLE, f"{why} with nonzero virtual "
-                                            f"controls or buffers after {it} iterations at the "
-                                            f"largest penalty weight {opts.w_max:g}", lin,
-                                            ref_res if not accepted else res)
+                                f"{measure:.3g} (scaled)", lin, ref_res)
+                        if w >= opts.w_max:
+                            return self._finish(
+                                Status.INFEASIBLE, f"{why} with nonzero virtual controls or "
+                                f"buffers after {it} iterations at the largest penalty "
+                                f"weight {opts.w_max:g}", lin, ref_res)
+                        self.infeasible_measure = (w, measure)
+                        self.w_virtual = min(self.w_virtual * opts.penalty_growth, opts.w_max)
+                        self.w_buffer = min(self.w_buffer * opts.penalty_growth, opts.w_max)
+                        self._say(f"      {why} but infeasible: penalty weights -> "
+                                  f"{self.w_virtual:.3g}, {self.w_buffer:.3g}")
+                        J_ref = self._cost(lin)
+                        self.stall = []
+                        radius = max(new_radius if accepted else radius,
+                                     opts.radius_initial * 1e-2)
+                        continue
                 if accepted:
                     self.ref, lin, J_ref = cand, lin_c, J_c
                     ref_res = res
