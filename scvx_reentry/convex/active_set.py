@@ -63,7 +63,6 @@ class ActiveSetQP:
     REG = 1e-10  # regularization of the (1,1) and (2,2) blocks
 
     def __init__(self, P, q, A, b, zero: int, nonneg: int, s, z):
-        self.P_data, self.A_data = P.data.copy(), A.data.copy()
         self.q = np.asarray(q, float).copy()
         n = A.shape[1]
         self.n, self.zero, self.nonneg = n, zero, nonneg
@@ -83,11 +82,18 @@ class ActiveSetQP:
         self.K0 = sp.bmat([[Pf, AE.T], [AE, None]], format="csr")
         self.lu = _factorize(K)
 
-    def matches(self, P, q, A) -> bool:
-        """Whether ``P``, ``q`` and ``A`` are those of the factorized QP (only ``b`` moved)."""
-        return (P.data.shape == self.P_data.shape and A.data.shape == self.A_data.shape
-                and np.array_equal(P.data, self.P_data) and np.array_equal(A.data, self.A_data)
-                and np.array_equal(q, self.q))
+    @classmethod
+    def build(cls, P, q, A, b, zero: int, nonneg: int, s, z) -> "ActiveSetQP | None":
+        """The KKT system of the solution ``(s, z)``, or None when it cannot serve: a vertex
+        (as many active rows as variables, which any change of ``b`` moves off, so the
+        factorization would only be refused) or a singular KKT matrix."""
+        lo, hi = zero, zero + nonneg
+        if zero + int(np.count_nonzero(s[lo:hi] < z[lo:hi])) >= A.shape[1]:
+            return None
+        try:
+            return cls(P, q, A, b, zero, nonneg, s, z)
+        except (RuntimeError, ValueError):  # singular KKT matrix
+            return None
 
     def solve(self, b: np.ndarray):
         """A Clarabel-like solution for the constraint vector ``b``, or None when the

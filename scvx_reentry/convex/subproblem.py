@@ -429,23 +429,12 @@ class Subproblem:
         cmap = self._c_to_b()
         if cmap is None:
             return None
+        if self._active is None:  # factorized once per Clarabel solution
+            self._active = ActiveSetQP.build(data["P"], data["c"], data["A"], last["b"],
+                                             dims.zero, dims.nonneg, np.asarray(raw.s),
+                                             np.asarray(raw.z)) or False
         if self._active is False:
             return None
-        if self._active is None:
-            sl, z = np.asarray(raw.s), np.asarray(raw.z)
-            lo, hi = dims.zero, dims.zero + dims.nonneg
-            if dims.zero + int(np.count_nonzero(sl[lo:hi] < z[lo:hi])) >= data["A"].shape[1]:
-                # as many active rows as variables: a vertex, which any change of b moves
-                # off; Clarabel it is (saves a factorization that would be refused)
-                self._active = False
-                return None
-            try:
-                self._active = ActiveSetQP(data["P"], data["c"], data["A"], last["b"],
-                                           dims.zero, dims.nonneg, np.asarray(raw.s),
-                                           np.asarray(raw.z))
-            except (RuntimeError, ValueError):  # singular KKT matrix
-                self._last = None
-                return None
         rows, signs = cmap
         b = last["b"].copy()
         dc = (np.asarray(self.P["c"].value, float) - last["c"]).ravel()
