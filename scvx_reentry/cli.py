@@ -19,9 +19,10 @@ __all__ = ["main"]
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    from scvx_reentry.solution.io import atomic_write
+
+    with atomic_write(path) as fh:
+        fh.write(text.encode("utf-8"))
 
 
 def _previous(out_dir: Path, case, inputs: str, model):

@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from contextlib import contextmanager
 import zipfile
 from pathlib import Path
 
@@ -17,7 +18,7 @@ import numpy as np
 
 from ..errors import SolutionFileError
 
-__all__ = ["save_solution", "load_solution", "FORMAT", "FORMAT_VERSION"]
+__all__ = ["save_solution", "load_solution", "atomic_write", "FORMAT", "FORMAT_VERSION"]
 
 FORMAT = "scvx_reentry.solution"
 FORMAT_VERSION = 1
@@ -57,12 +58,22 @@ def save_solution(sol, path) -> None:
     if sol.spec is None and "fingerprint" in sol.timing:
         meta["fingerprint"] = sol.timing["fingerprint"]
     text = json.dumps(meta)
+    with atomic_write(path) as fh:
+        np.savez(fh, tau=sol.tau, X=sol.X, U=sol.U,
+                 meta=np.frombuffer(text.encode("utf-8"), dtype=np.uint8))
+
+
+@contextmanager
+def atomic_write(path):
+    """Binary file handle whose content replaces ``path`` only once it is complete: a
+    temporary file in the same folder, flushed and fsynced, then renamed over ``path``. A
+    crash or an exception mid-write leaves any previous ``path`` intact and no temporary."""
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, tau=sol.tau, X=sol.X, U=sol.U,
-                     meta=np.frombuffer(text.encode("utf-8"), dtype=np.uint8))
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
