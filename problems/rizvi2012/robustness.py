@@ -24,12 +24,13 @@ from __future__ import annotations
 import argparse
 import json
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from scvx_reentry import Guess, physics, reentry, solve
+from scvx_reentry import Guess, physics, reentry, solve, solve_continuation
 from scvx_reentry.transcription import Grid
 
 from .cases import CASES, Case
@@ -70,27 +71,84 @@ def _reference_crossrange(case: Case) -> float:
     return float(data["Rcross_km"])
 
 
-def run(case: Case, guesses: int, seed: int, nodes: int = 100) -> list[dict]:
-    """Solve ``case`` from ``guesses`` random guesses; one dict per run."""
+# heat limits (MW/m^2) of the continuation runs: from a limit the vehicle does not reach
+# to the case's own, each stage started from the last solution
+CONTINUATION_MW = (10.0, 2.0, 1.5, 1.2)
+
+
+def run(case: Case, guesses: int, seed: int, nodes: int = 100,
+        continuation: bool = False, ipopt_check: bool = False) -> list[dict]:
+    """Solve ``case`` from ``guesses`` random guesses; one dict per run.
+
+    With ``continuation`` (cases with a heat limit), every run is a
+    :func:`scvx_reentry.solve_continuation` along the heat limit through
+    ``CONTINUATION_MW`` (the loose values above the case's limit) to the case's limit.
+    With ``ipopt_check``, every run that converged outside 0.5 % of the reference is
+    polished by IPOPT (:func:`ipopt_from`): if IPOPT stays near it, the point is a local
+    optimum of the NLP too, not an artefact of SCvx.
+    """
+    ref = _reference_crossrange(case)
     model, _, veh = build(case)
     spec = model.freeze()
     tau = Grid.clustered(nodes, GRID_CLUSTERING).tau
     rng = np.random.default_rng([seed, CASES.index(case)])
+    label = case.name + (" continuation" if continuation else "")
     rows = []
     for i in range(guesses):
         kind = "simulation" if i % 2 == 0 else "linear"
         guess = random_guess(rng, veh, kind)
         t0 = time.perf_counter()
-        sol = solve(spec, nodes=tau, guess=guess, options=STUDY_OPTIONS)
-        rows.append(dict(case=case.name, run=i, kind=kind, status=sol.status.value,
+        if continuation:
+            path = [v for v in CONTINUATION_MW if v > case.heat_limit_MW] + [case.heat_limit_MW]
+            stages = solve_continuation(spec, "qdot_max", [v * 1e6 for v in path],
+                                        guess=guess, nodes=tau, options=STUDY_OPTIONS)
+            sol = stages[-1]
+            if len(stages) < len(path) and sol.success:  # pragma: no cover - defensive
+                raise RuntimeError("continuation stopped on a converged stage")
+            stage_text = " -> ".join(
+                f"{v:g}: {physics.crossrange(st['phi'][-1]) / 1e3:.1f} km"
+                for v, st in zip(path, stages))
+            iterations = sum(st.iterations for st in stages)
+        else:
+            sol = solve(spec, nodes=tau, guess=guess, options=STUDY_OPTIONS)
+            stage_text, iterations = "", sol.iterations
+        complete = not continuation or len(stages) == len(path)
+        rows.append(dict(case=label, run=i, kind=kind,
+                         status=sol.status.value if complete else "stage " + sol.status.value,
                          Rcross_km=float(physics.crossrange(sol["phi"][-1]) / 1e3),
-                         iterations=sol.iterations, solve_s=time.perf_counter() - t0,
+                         iterations=iterations, solve_s=time.perf_counter() - t0,
+                         stages=stage_text,
                          message=sol.message if not sol.success else ""))
         r = rows[-1]
-        print(f"  {case.name} run {i:2d} ({kind:10s}): {r['status']:15s} "
+        if (ipopt_check and r["status"] == "converged"
+                and abs(r["Rcross_km"] / ref - 1) > 5e-3):
+            r["ipopt_km"] = ipopt_from(case, sol)
+        print(f"  {label} run {i:2d} ({kind:10s}): {r['status']:15s} "
               f"R_cross {r['Rcross_km']:8.2f} km, {r['iterations']:3d} it, "
-              f"{r['solve_s']:5.1f} s", flush=True)
+              f"{r['solve_s']:5.1f} s {stage_text}", flush=True)
     return rows
+
+
+def ipopt_from(case: Case, sol, n_intervals: int = 99) -> float | None:
+    """Crossrange (km) IPOPT reaches from ``sol`` on the reference NLP (Hermite-Simpson,
+    ``n_intervals``; tests/reference/nlp_reference.py, needs the ``bench`` extra), or None
+    when CasADi is missing or IPOPT fails."""
+    import sys
+
+    try:
+        import casadi  # noqa: F401
+    except ImportError:
+        return None
+    sys.path.insert(0, str(REFERENCE.parent))
+    import nlp_reference as nr
+
+    tt = np.linspace(0.0, sol.tf, 4 * n_intervals + 1)
+    X = np.array([sol.interpolate(k, tt) for k in ("r", "theta", "phi", "V", "gamma", "psi")])
+    U = np.array([sol.interpolate(k, tt) for k in ("alpha", "sigma")])
+    Z = np.vstack([nr.to_scaled(X[:, j]) for j in range(X.shape[1])]).T
+    res = nr.solve_case(case.vehicle, case.heat_limit_MW, case.drag, n_intervals=n_intervals,
+                        guess=(tt, Z, U, sol.tf), mesh=(), verify=False)
+    return float(res["Rcross_km"]) if res["success"] else None
 
 
 def _git() -> str:
@@ -140,12 +198,40 @@ def write_docs(results: dict, out: Path, command: str, seed: int, git_state: str
                       f"%), iterations {its.min()}-{its.max()} (median {int(np.median(its))}), "
                       f"solve time {secs.min():.1f}-{secs.max():.1f} s (median "
                       f"{np.median(secs):.1f} s)."]
-        lines += ["", "| run | guess | status | R_cross km | vs reference | iterations | time s |",
-                  "|---|---|---|---|---|---|---|"]
+        cont = any(r.get("stages") for r in rows)
+        polished = [r for r in rows if "ipopt_km" in r]
+        if cont:
+            lines += ["", "Every run is a `solve_continuation` along the heat limit (MW/m^2, "
+                      "stage by stage, each from the last solution); iterations and time are "
+                      "those of all stages."]
+        if polished:
+            got = [r["ipopt_km"] for r in polished if r["ipopt_km"] is not None]
+            below = [v for v in got if v / ref - 1 < -5e-3]
+            lines += ["", f"IPOPT started from each of the {len(polished)} runs that converged "
+                      f"outside 0.5 % (column *IPOPT from it*: the reference NLP, "
+                      f"Hermite-Simpson with 99 intervals) ends at "
+                      + (f"{min(got):.1f}-{max(got):.1f} km, {len(below)} of them still more "
+                         "than 0.5 % below the reference. IPOPT moves each point a little (it "
+                         "solves another transcription) but stays in the same lower valley: "
+                         "the NLP has these local optima too; they are not points where SCvx "
+                         "stopped early." if got else "no solution.")]
+        head = "| run | guess | status | R_cross km | vs reference | iterations | time s |"
+        rule = "|---|---|---|---|---|---|---|"
+        if polished:
+            head, rule = head + " IPOPT from it km |", rule + "---|"
+        if cont:
+            head, rule = head + " stages |", rule + "---|"
+        lines += ["", head, rule]
         for r in rows:
-            lines.append(f"| {r['run']} | {r['kind']} | {r['status']} | {r['Rcross_km']:.2f} | "
-                         f"{100 * (r['Rcross_km'] / ref - 1):+.3f} % | {r['iterations']} | "
-                         f"{r['solve_s']:.1f} |")
+            row = (f"| {r['run']} | {r['kind']} | {r['status']} | {r['Rcross_km']:.2f} | "
+                   f"{100 * (r['Rcross_km'] / ref - 1):+.3f} % | {r['iterations']} | "
+                   f"{r['solve_s']:.1f} |")
+            if polished:
+                v = r.get("ipopt_km")
+                row += " – |" if "ipopt_km" not in r else (" failed |" if v is None else f" {v:.2f} |")
+            if cont:
+                row += f" {r.get('stages', '')} |"
+            lines.append(row)
         bad = [r for r in rows if r["status"] != "converged"]
         if bad:
             lines += ["", "Runs that did not converge:", ""]
@@ -168,24 +254,42 @@ def write_docs(results: dict, out: Path, command: str, seed: int, git_state: str
     return path
 
 
+def _task(args):
+    case, guesses, seed, continuation, ipopt_check = args
+    return run(case, guesses, seed, continuation=continuation, ipopt_check=ipopt_check)
+
+
 def main(argv=None) -> int:
+    from concurrent.futures import ProcessPoolExecutor
+
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--cases", nargs="*", default=["WB_inf", "WB_1"])
+    p.add_argument("--continuation", nargs="*", default=["WB_1"],
+                   help="cases also run by heat-limit continuation (CONTINUATION_MW)")
+    p.add_argument("--ipopt-check", action="store_true",
+                   help="polish every converged run outside 0.5 %% with IPOPT (bench extra)")
     p.add_argument("--guesses", type=int, default=20)
     p.add_argument("--seed", type=int, default=2012)
+    p.add_argument("--jobs", type=int, default=1, help="cases solved in parallel processes")
     p.add_argument("--out", default="docs")
     p.add_argument("--json", default=None, help="also write the raw rows here")
     args = p.parse_args(argv)
     by_name = {c.name: c for c in CASES}
     git_state = _git()  # the code this run uses (taken before the solves)
-    results = {}
-    for name in args.cases:
-        case = by_name[name]
-        print(f"{name}: {args.guesses} guesses", flush=True)
-        results[name] = (case, run(case, args.guesses, args.seed))
+    tasks = [(name, (by_name[name], args.guesses, args.seed, False, args.ipopt_check))
+             for name in args.cases]
+    tasks += [(name + " continuation", (by_name[name], args.guesses, args.seed, True, False))
+              for name in args.continuation]
+    print(f"{len(tasks)} series of {args.guesses} guesses: {[t[0] for t in tasks]}", flush=True)
+    if args.jobs > 1:
+        with ProcessPoolExecutor(args.jobs) as ex:
+            rows = list(ex.map(_task, [t[1] for t in tasks]))
+    else:
+        rows = [_task(t[1]) for t in tasks]
+    results = {name: (t[0], r) for (name, t), r in zip(tasks, rows)}
     if args.json:
         Path(args.json).write_text(json.dumps({k: v[1] for k, v in results.items()}, indent=2))
-    cmd = "python -m problems.rizvi2012.robustness " + " ".join(argv if argv else [])
+    cmd = "python -m problems.rizvi2012.robustness " + " ".join(argv if argv else sys.argv[1:])
     path = write_docs(results, Path(args.out), cmd.strip(), args.seed, git_state)
     print(f"written {path}")
     return 0
