@@ -73,26 +73,16 @@ class SubproblemResult:
 
 
 class _SparseParameter(cp.Parameter):
-    """A sparse Parameter whose dense ``value`` is built once per assignment: CVXPY reads
-    ``value`` of every Parameter before each solve (to test it for None), which for the
-    (K a, K b) block families meant allocating and filling several MB every solve."""
+    """A sparse Parameter whose ``value`` is its scipy sparse array (``value_sparse``).
 
-    _dense = None
-
-    def save_value(self, val, sparse_path=False) -> None:
-        self._dense = None
-        super().save_value(val, sparse_path)
+    CVXPY reads ``value`` of every Parameter before each solve only to test it for None;
+    the dense ``(K a, K b)`` matrix it would build meant allocating and filling several MB
+    (9.5 MB for the curvature blocks at N = 100) after every assignment.
+    """
 
     @property
     def value(self):
-        if self._value is None:
-            return None
-        if self._dense is None:
-            with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", "Reading from a sparse CVXPY",
-                                        RuntimeWarning)
-                self._dense = cp.Parameter.value.fget(self)
-        return self._dense
+        return None if self._value is None else self.value_sparse
 
     @value.setter
     def value(self, val) -> None:
