@@ -71,23 +71,16 @@ class ActiveSetQP:
         self.E = np.concatenate([np.arange(zero), act])
         self.inactive = np.setdiff1d(ineq, act, assume_unique=True)
         self.active = act
-        # one COO assembly of the regularized KKT matrix [[P + reg I, A_E'], [A_E, -reg I]]
-        Pt = sp.triu(P, format="coo")
-        off = Pt.row != Pt.col
-        AE = sp.csr_matrix(A)[self.E].tocoo()
+        Pf = sp.triu(P, format="csc")
+        Pf = Pf + sp.triu(Pf, 1, format="csc").T
+        self.Pfull = Pf
+        self.A = sp.csr_matrix(A)
+        AE = self.A[self.E]
         m = AE.shape[0]
-        dn, dm = np.arange(n), n + np.arange(m)
-        rows = np.concatenate([Pt.row, Pt.col[off], n + AE.row, AE.col, dn, dm])
-        cols = np.concatenate([Pt.col, Pt.row[off], AE.col, n + AE.row, dn, dm])
-        vals = np.concatenate([Pt.data, Pt.data[off], AE.data, AE.data,
-                               np.full(n, self.REG), np.full(m, -self.REG)])
-        self.K = sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m))
-        self.reg = np.concatenate([np.full(n, self.REG), np.full(m, -self.REG)])
-        self.Pfull = sp.csr_matrix((np.concatenate([Pt.data, Pt.data[off]]),
-                                    (np.concatenate([Pt.row, Pt.col[off]]),
-                                     np.concatenate([Pt.col, Pt.row[off]]))), shape=(n, n))
-        self.A = A
-        self.lu = _factorize(self.K)
+        K = sp.bmat([[Pf + self.REG * sp.eye(n), AE.T], [AE, -self.REG * sp.eye(m)]],
+                    format="csc")
+        self.K0 = sp.bmat([[Pf, AE.T], [AE, None]], format="csr")
+        self.lu = _factorize(K)
 
     @classmethod
     def build(cls, P, q, A, b, zero: int, nonneg: int, s, z) -> "ActiveSetQP | None":
@@ -109,8 +102,8 @@ class ActiveSetQP:
         n, E = self.n, self.E
         rhs = np.concatenate([-self.q, b[E]])
         sol = self.lu.solve(rhs)
-        for _ in range(2):  # refine against the unregularized KKT matrix K - diag(reg)
-            sol = sol + self.lu.solve(rhs - (self.K @ sol - self.reg * sol))
+        for _ in range(2):  # refine against the unregularized KKT matrix
+            sol = sol + self.lu.solve(rhs - self.K0 @ sol)
         if not np.all(np.isfinite(sol)):
             return None
         x, y = sol[:n], sol[n:]
