@@ -295,7 +295,8 @@ class _Loop:
                     step <= opts.tol_step or
                     (inside and -round_off(J_ref) <= J_ref - L
                      <= opts.tol_cost * max(1.0, abs(J_ref))))
-                stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c)
+                stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c,
+                                        float(np.abs(res.nu).sum() + _buffers(res).sum()))
                 # a trust region collapsing on an infeasible reference: no step of the
                 # penalty function is left, a stationary point for the infeasibility test
                 collapsed = (not accepted and new_radius < opts.radius_min
@@ -385,19 +386,20 @@ class _Loop:
              - cost_gradient_blocks(lin.cost_grad_z * zs, lin.cost_grad_tf * ts, n))
         self.bfgs.update(interval_blocks(dZ, dtf, n), y)
 
-    def _stalled(self, vmax: float, smax: float, J_now: float) -> bool:
+    def _stalled(self, vmax: float, smax: float, J_now: float, measure: float) -> bool:
         """Infeasible stall: virtual controls or buffers far above tolerance for
-        ``stall_iterations`` iterations while the penalized cost hardly falls."""
+        ``stall_iterations`` iterations while the penalized cost, or the sum of the
+        virtual controls and buffers (``measure``), hardly falls."""
         opts = self.opts
         if max(vmax / opts.tol_virtual, smax / opts.tol_buffer) <= 1e3:
             self.stall = []
             return False
-        self.stall.append(J_now)
+        self.stall.append((J_now, measure))
         W = opts.stall_iterations
         if len(self.stall) <= W:
             return False
-        first = self.stall[-W - 1]
-        return first - J_now <= opts.stall_decrease * max(1.0, abs(J_now))
+        (J0, m0), d = self.stall[-W - 1], opts.stall_decrease
+        return J0 - J_now <= d * max(1.0, abs(J_now)) or m0 - measure <= d * m0
 
     def _candidate(self, res):
         """Candidate of a subproblem solution: ``(cand, lin_c, bad, J_c, dZ, dtf, step,

@@ -81,12 +81,13 @@ class Options:
         (Nocedal & Yuan 1998). 0 disables it.
     stall_iterations : int
         Infeasible stall: when the subproblems keep virtual controls or buffers above
-        ``1e3 * tol_virtual`` for this many iterations in a row while the penalized cost
-        falls by less than ``stall_decrease`` (relative), the iterates are treated as
-        stationary but infeasible (penalty weights grow, then INFEASIBLE).
+        ``1e3 * tol_virtual`` for this many iterations in a row while the penalized cost,
+        or the sum of the virtual controls and buffers, falls by less than
+        ``stall_decrease`` (relative), the iterates are treated as stationary but
+        infeasible (penalty weights grow, then INFEASIBLE if that does not halve the sum).
     stall_decrease : float
-        Relative decrease of the penalized cost over ``stall_iterations`` below which an
-        infeasible run counts as stalled.
+        Relative decrease over ``stall_iterations`` below which an infeasible run counts
+        as stalled.
     quasi_newton : bool
         Add a convex quadratic model ``1/2 sum_k dw_k' B_k dw_k`` of the Lagrangian's
         curvature, one damped-BFGS block per interval (scvx/curvature.py), to the
@@ -130,7 +131,7 @@ class Options:
     tol_defect: float = 1e-6
     second_order_correction: int = 4
     backtracking: int = 2
-    stall_iterations: int = 40
+    stall_iterations: int = 20
     stall_decrease: float = 0.02
     path_points_per_interval: int | None = None
     quasi_newton: bool = True
