@@ -207,14 +207,20 @@ def write_docs(results: dict, out: Path, command: str, seed: int, git_state: str
         if polished:
             got = [r["ipopt_km"] for r in polished if r["ipopt_km"] is not None]
             below = [v for v in got if v / ref - 1 < -5e-3]
-            lines += ["", f"IPOPT started from each of the {len(polished)} runs that converged "
-                      f"outside 0.5 % (column *IPOPT from it*: the reference NLP, "
-                      f"Hermite-Simpson with 99 intervals) ends at "
-                      + (f"{min(got):.1f}-{max(got):.1f} km, {len(below)} of them still more "
-                         "than 0.5 % below the reference. IPOPT moves each point a little (it "
-                         "solves another transcription) but stays in the same lower valley: "
-                         "the NLP has these local optima too; they are not points where SCvx "
-                         "stopped early." if got else "no solution.")]
+            up = len(got) - len(below)
+            text = (f"IPOPT was started from each of the {len(polished)} runs that converged "
+                    "outside 0.5 % (column *IPOPT from it*: the reference NLP, Hermite-Simpson "
+                    "with 99 intervals, a different transcription). ")
+            if below:
+                text += (f"From {len(below)} of them it stays more than 0.5 % below the "
+                         f"reference ({min(below):.1f}-{max(below):.1f} km): local optima of "
+                         "the NLP as well. ")
+            if up:
+                text += (f"From {up} it reaches the reference within 0.5 %: near those "
+                         "points the two transcriptions' landscapes differ. ")
+            if len(got) < len(polished):
+                text += f"IPOPT failed from {len(polished) - len(got)}."
+            lines += ["", text.strip()]
         head = "| run | guess | status | R_cross km | vs reference | iterations | time s |"
         rule = "|---|---|---|---|---|---|---|"
         if polished:
