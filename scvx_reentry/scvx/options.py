@@ -109,7 +109,7 @@ class Options:
         Print the iteration table.
     """
 
-    max_iterations: int = 300
+    max_iterations: int = 500
     radius_initial: float = 1.0
     radius_min: float = 1e-6
     radius_max: float = 10.0

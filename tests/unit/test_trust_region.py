@@ -127,7 +127,7 @@ def test_options_error_is_a_value_error():
 
 def test_replace_validates_and_rejects_unknown_options():
     o = Options().replace(max_iterations=7)
-    assert o.max_iterations == 7 and Options().max_iterations == 300
+    assert o.max_iterations == 7 and Options().max_iterations == 500
     with pytest.raises(OptionsError, match=r"unknown option\(s\) \['max_iter'\]"):
         Options().replace(max_iter=7)
     with pytest.raises(OptionsError, match="thresholds must increase"):
