@@ -651,9 +651,10 @@ def render(data: dict, out: Path) -> Path:
         "solves. **solve time** = `sol.timing['total_s']` (transcription, SCvx loop, subproblems; not the model "
         "declaration or the guess simulation), median of the R solves; if a timed solve was not cached its compile "
         "is subtracted. Split of a solve: discretization = sum of the history's `t_discretize`, CVXPY overhead = "
-        "sum of `t_cvxpy` (CVXPY's parameter update, problem data and result unpacking around Clarabel), Clarabel = "
-        "sum of `t_solver` (the QP solves: each Clarabel call including its setup, and the second-order corrections "
-        "re-solved on the active set by one KKT factorization, scvx_reentry/convex/active_set.py), other = the rest of `total_s` (the loop's bookkeeping, "
+        "sum of `t_cvxpy` (CVXPY's parameter update, problem data and result unpacking around Clarabel, and the "
+        "working-set attempts that ended by handing the QP to Clarabel), QP solves = sum of `t_solver` (each "
+        "Clarabel call including its setup, and the second-order corrections solved by the working-set method "
+        "from the last active set, KKT-checked, scvx_reentry/convex/active_set.py), other = the rest of `total_s` (the loop's bookkeeping, "
         "cost evaluation, BFGS updates, ...); means over the R solves. Rejected = history records with "
         "`accepted == False`.")
     L.append(
@@ -703,8 +704,8 @@ def render(data: dict, out: Path) -> Path:
         L.append("\nObjective: crossrange [km] for the seed cases, t_f [s] for the brachistochrone "
                  "(analytic optimum 1.80130 s).\n")
         L.append("### Split of a solve\n")
-        L.append("| problem | N | discretization [s] | CVXPY overhead [s] | Clarabel [s] | other [s] | total [s] | "
-                 "(disc + CVXPY) / Clarabel | Clarabel iterations |")
+        L.append("| problem | N | discretization [s] | CVXPY overhead [s] | QP solves (Clarabel + working set) [s] | other [s] | total [s] | "
+                 "(disc + CVXPY) / QP solves | QP iterations of the kept candidates (Clarabel interior-point, or working-set changes) |")
         L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
         for r in scvx:
             s = scvx_stats(r)

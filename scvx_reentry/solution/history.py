@@ -40,9 +40,12 @@ class IterationRecord:
         Clarabel status as mapped.
     t_discretize, t_solver, t_cvxpy : float
         Seconds in linearization/discretization, solving the QPs (inside Clarabel, and the
-        factorization and solve of corrections re-solved on the active set), and in CVXPY
-        around them.
+        working-set solves of corrections, convex/active_set.py), and in CVXPY around them
+        (with working-set attempts that handed the QP to Clarabel).
     solver_iterations : int
+        Iterations of the QP solve that gave the candidate: Clarabel's interior-point
+        iterations, or the working-set changes (0-4) of a correction solved from the last
+        active set.
     corrected : bool
         Whether the candidate came from the second-order-corrected subproblem.
     step_length : float
