@@ -12,7 +12,7 @@ factorized once and each correction costs a few triangular solves instead of an
 interior-point solve (about 25 factorizations). When the active set does change (in the
 seed study, usually by one or two bounds of the trust-region box), a primal working-set
 method (Nocedal & Wright, Numerical Optimization, Algorithm 16.3, here adding every
-violated inequality at once) moves to the new one with a few more factorizations. This is
+violated inequality, or dropping every negative multiplier, at once) moves to the new one with a few more factorizations. This is
 the second-order correction of SQP methods, which starts from the working set of the step
 it corrects (ibid., section 18.3). A result is used only if it meets the KKT conditions
 of the full QP (primal feasibility, multipliers of the active inequalities >= 0), so it is
@@ -50,9 +50,9 @@ class ActiveSetQP:
 
     The working set starts as the active set of the earlier solution ``(s, z)``. Each
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
-    the set does not change), adds every inequality the new point violates and drops the
-    active inequality with the most negative multiplier, for at most ``MAX_CHANGES``
-    changes. The answer is returned only when it meets the KKT conditions of the full QP
+    the set does not change), adds every inequality the new point violates or else drops
+    every active inequality with a negative multiplier, for at most ``MAX_CHANGES``
+    changes (none when more than ``MAX_MOVES`` inequalities would have to move). The answer is returned only when it meets the KKT conditions of the full QP
     (equality rows to ``TOL_EQ``, inequalities to ``TOL``, multipliers >= ``-TOL_DUAL``),
     so it is the QP's solution; otherwise None and the caller solves with Clarabel.
 
@@ -147,10 +147,10 @@ class ActiveSetQP:
             violated = self.inactive[slack[self.inactive] < -self.TOL * scale_b]
             ya = y[self.zero:]  # multipliers of the active inequalities
             tol_d = self.TOL_DUAL * (1.0 + np.max(np.abs(y), initial=0.0))
-            worst = int(np.argmin(ya)) if ya.size else -1
-            if not violated.size and (worst < 0 or ya[worst] >= -tol_d):
+            negative = ya < -tol_d
+            if not violated.size and not negative.any():
                 break  # KKT point of the full QP
-            n_bad = violated.size + int(np.count_nonzero(ya < -tol_d))
+            n_bad = violated.size + int(np.count_nonzero(negative))
             if change == self.MAX_CHANGES or n_bad > self.MAX_MOVES:
                 self.refusal = (f"not optimal after {change} changes ({violated.size} "
                                 f"violated inequalities, {n_bad - violated.size} negative "
@@ -160,7 +160,7 @@ class ActiveSetQP:
             if violated.size:
                 active = np.concatenate([active, violated])
             else:  # every active inequality with a negative multiplier leaves at once
-                active = active[ya >= -tol_d]
+                active = active[~negative]
             if self.zero + active.size >= self.n:
                 self.refusal = f"a vertex after {change + 1} changes"
                 return None  # a vertex or over-determined: Clarabel's job

@@ -69,3 +69,18 @@ def test_subproblem_correction_equals_a_full_solve():
     # a larger move over-determines this vertex-like solution: refused, Clarabel solves
     sub.set_parameters({"c": c + 1e-4})
     assert sub.solve({}, correction=True).method == "clarabel"
+
+@pytest.mark.parametrize("b_new", [4.5, -3.0])
+def test_a_changed_active_set_is_found_by_the_working_set_method(b_new):
+    """From the solution at sum(x) = 1, a larger sum puts more x at their bound 1 and a
+    smaller one frees x_0: the working-set method finds the new active set and Clarabel's
+    answer, with the working-set changes reported as iterations."""
+    P, q, A, b, sol = qp(1.0)
+    act = ActiveSetQP(P, q, A, b, 1, 6, np.array(sol.s), np.array(sol.z))
+    before = act.active.copy()
+    _, _, _, b2, sol2 = qp(b_new)
+    moved = act.solve(b2)
+    assert moved is not None, act.refusal
+    assert moved.iterations >= 1 and not np.array_equal(act.active, before)
+    np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
+    assert np.all(moved.z >= 0) and np.all(A @ moved.x <= b2 + 1e-9)
