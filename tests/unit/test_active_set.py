@@ -83,4 +83,5 @@ def test_a_changed_active_set_is_found_by_the_working_set_method(b_new):
     assert moved is not None, act.refusal
     assert moved.iterations >= 1 and not np.array_equal(act.active, before)
     np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
-    assert np.all(moved.z >= 0) and np.all(A @ moved.x <= b2 + 1e-9)
+    assert np.all(moved.z[1:] >= 0)  # the inequalities; z[0] is the equality's multiplier
+    assert np.all((A @ moved.x)[1:] <= b2[1:] + 1e-9)
