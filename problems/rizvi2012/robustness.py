@@ -102,9 +102,7 @@ def run(case: Case, guesses: int, seed: int, nodes: int = 100,
             path = [v for v in CONTINUATION_MW if v > case.heat_limit_MW] + [case.heat_limit_MW]
             stages = solve_continuation(spec, "qdot_max", [v * 1e6 for v in path],
                                         guess=guess, nodes=tau, options=STUDY_OPTIONS)
-            sol = stages[-1]
-            if len(stages) < len(path) and sol.success:  # pragma: no cover - defensive
-                raise RuntimeError("continuation stopped on a converged stage")
+            sol = stages[-1]  # the last stage solved (not CONVERGED if it stopped early)
             stage_text = " -> ".join(
                 f"{v:g}: {physics.crossrange(st['phi'][-1]) / 1e3:.1f} km"
                 for v, st in zip(path, stages))
