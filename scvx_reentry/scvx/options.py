@@ -110,7 +110,7 @@ class Options:
     """
 
     max_iterations: int = 500
-    radius_initial: float = 0.3
+    radius_initial: float = 1.0
     radius_min: float = 1e-6
     radius_max: float = 10.0
     state_radius_factor: float = 10.0
