@@ -540,25 +540,19 @@ def make_figures(data: dict, figdir: Path) -> dict:
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, p in enumerate(data["problems"]):
         c = colors[i % len(colors)]
-        rs = sorted([r for r in scvx if r["problem"] == p], key=lambda r: r["N"])
-        if rs:
+        for kind, rows, stats, fmt, extra, name in (("scvx", scvx, scvx_stats, "o-", {}, "scvx"),
+                                                   ("peer", peer, peer_stats, "s--", {"mfc": "none"}, "IPOPT")):
+            rs = sorted([r for r in rows if r["problem"] == p], key=lambda r: r["N"])
+            if not rs:
+                continue
             Ns = [r["N"] for r in rs]
-            st = [scvx_stats(r) for r in rs]
+            st = [stats(r) for r in rs]
             for ax, key, lab in ((axes[0], "median_s", "solve"), (axes[1], "per_iter_s", "iteration")):
                 ts = [s[key] for s in st]
                 k = fit_slope(Ns, ts)
-                slopes[(p, "scvx", lab)] = k
-                ax.loglog(Ns, ts, "o-", color=c, label=f"{p} scvx" + (f" (slope {k:.2f})" if k is not None else ""))
-        qs = sorted([r for r in peer if r["problem"] == p], key=lambda r: r["N"])
-        if qs:
-            Ns = [r["N"] for r in qs]
-            st = [peer_stats(r) for r in qs]
-            for ax, key, lab in ((axes[0], "median_s", "solve"), (axes[1], "per_iter_s", "iteration")):
-                ts = [s[key] for s in st]
-                k = fit_slope(Ns, ts)
-                slopes[(p, "peer", lab)] = k
-                ax.loglog(Ns, ts, "s--", color=c, mfc="none",
-                          label=f"{p} IPOPT" + (f" (slope {k:.2f})" if k is not None else ""))
+                slopes[(p, kind, lab)] = k
+                ax.loglog(Ns, ts, fmt, color=c, **extra,
+                          label=f"{p} {name}" + (f" (slope {k:.2f})" if k is not None else ""))
     from matplotlib.ticker import NullFormatter, ScalarFormatter
     allN = sorted({r["N"] for r in scvx} | {r["N"] for r in peer})
     for ax, title in ((axes[0], "wall time per solve (median)"), (axes[1], "wall time per iteration")):
