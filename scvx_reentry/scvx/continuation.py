@@ -78,7 +78,6 @@ def solve_continuation(
         raise ModelError(f"continuation values of {parameter!r} = {values!r}: need at least "
                          "one value, all finite; e.g. [3e6, 2e6, 1e6]")
     fixed = dict(parameters or {})
-    fixed.pop(parameter, None)
     stages: list[Solution] = []
     start = guess
     for v in vals:

@@ -129,9 +129,9 @@ class _Loop:
         # infeasible, up to w_max (an exact penalty needs w above the multipliers)
         self.w_virtual, self.w_buffer = opts.w_virtual, opts.w_buffer
         # (weight, sum of virtual controls and buffers) at the last infeasible stationary
-        # point; penalized costs of the current infeasible stretch (stall detection)
+        # point; (penalized cost, measure) of the current infeasible stretch (stall test)
         self.infeasible_measure: tuple[float, float] | None = None
-        self.stall: list[float] = []
+        self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, d, opts.hessian_initial)
         self.zero_chol = np.zeros((K, d, d))
@@ -295,8 +295,9 @@ class _Loop:
                     step <= opts.tol_step or
                     (inside and -round_off(J_ref) <= J_ref - L
                      <= opts.tol_cost * max(1.0, abs(J_ref))))
-                stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c,
-                                        float(np.abs(res.nu).sum() + _buffers(res).sum()))
+                # sum of virtual controls and buffers (scaled): the infeasibility measure
+                measure = float(np.abs(res.nu).sum() + _buffers(res).sum())
+                stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c, measure)
                 # a trust region collapsing on an infeasible reference: no step of the
                 # penalty function is left, a stationary point for the infeasibility test
                 collapsed = (not accepted and new_radius < opts.radius_min
@@ -312,7 +313,6 @@ class _Loop:
                         why = ("stationary" if small else
                                f"stalled for {opts.stall_iterations} iterations" if stalled
                                else "trust region collapsed")
-                        measure = float(np.abs(res.nu).sum() + _buffers(res).sum())
                         w = max(self.w_virtual, self.w_buffer)
                         prev = self.infeasible_measure
                         if accepted:
