@@ -25,7 +25,6 @@ the same structure reuses the compiled problem.
 from __future__ import annotations
 
 import time
-import warnings
 from dataclasses import dataclass
 from enum import Enum
 
@@ -299,42 +298,38 @@ class Subproblem:
         """Solve with Clarabel and map its status (``optimal_inaccurate`` is usable).
 
         With ``correction=True`` (a second-order correction: only the Parameter ``"c"``
-        changed since the last solve) the QP is first re-solved on the active set of the
-        last Clarabel solution (:mod:`.active_set`), with the constraint vector moved by
-        the change of ``c`` alone; Clarabel solves it only when that point is not feasible.
-        ``SubproblemResult.method`` says which.
+        changed since the last solve) the QP is first solved by the working-set method of
+        :mod:`.active_set`, started at the active set of the last Clarabel solution, with
+        the constraint vector moved by the change of ``c`` alone; Clarabel solves it only
+        when that method finds no KKT point. ``SubproblemResult.method`` says which.
         """
         t0 = time.perf_counter()
         opts = {**CLARABEL_DEFAULTS, **settings}
         method, raw, t_cl = "clarabel", None, 0.0
         try:
-            with warnings.catch_warnings():
-                # CVXPY reads the sparse parameters densely when it updates them
-                warnings.filterwarnings("ignore", "Reading from a sparse CVXPY",
-                                        RuntimeWarning)
-                if correction and self._last is not None:
-                    t_as = time.perf_counter()
-                    raw = self._active_set_solve()
-                    t_as = time.perf_counter() - t_as
-                    if raw is not None:
-                        method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
-                if raw is None:
-                    data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
-                                                                     solver_opts=opts)
-                    # a new Clarabel solver every time: reusing the solver object and
-                    # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
-                    # but made the answers depend on the problems solved before
-                    t_cl = time.perf_counter()
-                    raw = chain.solver.solve_via_data(data, False, False, opts)
-                    t_cl = time.perf_counter() - t_cl
-                    # CVXPY refills the arrays of data in place on its next call: copy b
-                    self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
-                                      b=np.array(data["b"], float),
-                                      c=np.array(self.P["c"].value, float))
-                    self._active = None
-                # the solution of the original problem, without evaluating its objective
-                # (Problem.unpack_results would, reading every Parameter densely)
-                sol = chain.invert(raw, inv)
+            if correction and self._last is not None:
+                t_as = time.perf_counter()
+                raw = self._active_set_solve()
+                t_as = time.perf_counter() - t_as
+                if raw is not None:
+                    method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
+            if raw is None:
+                data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
+                                                                 solver_opts=opts)
+                # a new Clarabel solver every time: reusing the solver object and
+                # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
+                # but made the answers depend on the problems solved before
+                t_cl = time.perf_counter()
+                raw = chain.solver.solve_via_data(data, False, False, opts)
+                t_cl = time.perf_counter() - t_cl
+                # CVXPY refills the arrays of data in place on its next call: copy b
+                self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
+                                  b=np.array(data["b"], float),
+                                  c=np.array(self.P["c"].value, float))
+                self._active = None
+            # the solution of the original problem, without evaluating its objective
+            # (Problem.unpack_results would, reading every Parameter densely)
+            sol = chain.invert(raw, inv)
         except cp.error.SolverError as exc:
             self._last = self._active = None
             return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel solver error: {exc}",
