@@ -150,6 +150,105 @@ def point_mass_3dof(
     }
 
 
+def _complex_step_derivative(fun, x: np.ndarray) -> np.ndarray:
+    """``d fun / dx`` of a scalar complex-step-safe function, elementwise (exact)."""
+    h = 1e-30
+    return np.imag(fun(x + 1j * h)) / h
+
+
+def point_mass_3dof_jacobian(
+    r: npt.ArrayLike,
+    theta: npt.ArrayLike,
+    phi: npt.ArrayLike,
+    V: npt.ArrayLike,
+    gamma: npt.ArrayLike,
+    psi: npt.ArrayLike,
+    alpha: npt.ArrayLike,
+    sigma: npt.ArrayLike,
+    *,
+    vehicle: Vehicle,
+    atmosphere: AtmosphereModel = EARTH_EXPONENTIAL,
+    gravity: GravityModel = EARTH_GRAVITY,
+    heading_convention: str = "north",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Analytic Jacobians of :func:`point_mass_3dof` with respect to states and controls.
+
+    The derivatives of eqs. 6-11 by the chain rule, with the scalar model functions
+    ``rho(h(r))``, ``g(r)``, ``C_L(alpha)`` and ``C_D(alpha)`` differentiated by one complex
+    step each, so any complex-step-safe atmosphere, gravity or aerodynamic model works. Exact
+    to rounding; about a third of the time of the complex-step Jacobian of the whole
+    right-hand side (which evaluates it in 8 perturbed directions at once).
+
+    Parameters
+    ----------
+    r, theta, phi, V, gamma, psi, alpha, sigma, vehicle, atmosphere, gravity, heading_convention
+        As in :func:`point_mass_3dof`; real arrays that broadcast together, shape ``S``.
+
+    Returns
+    -------
+    A : ndarray, shape (6, 6) + S
+        ``A[i, j] = d f_i / d x_j`` in the state order of :data:`STATE_NAMES` (SI units).
+    B : ndarray, shape (6, 2) + S
+        ``B[i, j] = d f_i / d u_j`` for the controls ``(alpha, sigma)``.
+    """
+    from_east = _heading_from_east(heading_convention)
+    r, phi, V, gamma, psi, alpha, sigma = np.broadcast_arrays(
+        *(np.asarray(a, float) for a in (r, phi, V, gamma, psi, alpha, sigma)))
+    shape = r.shape
+    aero = vehicle.aero
+    rho = atmosphere.density(gravity.altitude(r))
+    rho_r = _complex_step_derivative(lambda x: atmosphere.density(gravity.altitude(x)), r)
+    g = gravity.acceleration(r)
+    g_r = _complex_step_derivative(gravity.acceleration, r)
+    cl, cd = aero.cl(alpha), aero.cd(alpha)
+    cl_a = _complex_step_derivative(aero.cl, alpha)
+    cd_a = _complex_step_derivative(aero.cd, alpha)
+    k = vehicle.ref_area / (2.0 * vehicle.mass)
+    qk = k * rho * V**2  # L = C_L qk, D = C_D qk
+    L, D = cl * qk, cd * qk
+    L_r, D_r = cl * k * rho_r * V**2, cd * k * rho_r * V**2
+    L_V, D_V = 2.0 * L / V, 2.0 * D / V
+    L_a, D_a = cl_a * qk, cd_a * qk
+
+    sg, cg = np.sin(gamma), np.cos(gamma)
+    cphi, tphi = np.cos(phi), np.tan(phi)
+    ss, cs = np.sin(sigma), np.cos(sigma)
+    if from_east:  # psi_e = pi/2 - psi_n, dpsi_e = -dpsi_n (see point_mass_3dof)
+        e, nth, e_p, nth_p, ts = np.cos(psi), np.sin(psi), -np.sin(psi), np.cos(psi), -1.0
+    else:
+        e, nth, e_p, nth_p, ts = np.sin(psi), np.cos(psi), np.cos(psi), -np.sin(psi), 1.0
+
+    A = np.zeros((6, 6) + shape)
+    B = np.zeros((6, 2) + shape)
+    # (eq. 6) dr = V sin(gamma)
+    A[0, 3], A[0, 4] = sg, V * cg
+    # (eq. 7) dtheta = V cos(gamma) e / (r cos(phi))
+    f_th = V * cg * e / (r * cphi)
+    A[1, 0], A[1, 2] = -f_th / r, f_th * tphi
+    A[1, 3], A[1, 4], A[1, 5] = cg * e / (r * cphi), -V * sg * e / (r * cphi), V * cg * e_p / (r * cphi)
+    # (eq. 8) dphi = V cos(gamma) n / r
+    f_ph = V * cg * nth / r
+    A[2, 0], A[2, 3], A[2, 4], A[2, 5] = -f_ph / r, cg * nth / r, -V * sg * nth / r, V * cg * nth_p / r
+    # (eq. 9) dV = -D - g sin(gamma)
+    A[3, 0], A[3, 3], A[3, 4] = -D_r - g_r * sg, -D_V, -g * cg
+    B[3, 0] = -D_a
+    # (eq. 10) dgamma = [L cos(sigma) - (g - V^2/r) cos(gamma)] / V
+    f_ga = (L * cs - (g - V**2 / r) * cg) / V
+    A[4, 0] = (L_r * cs - (g_r + V**2 / r**2) * cg) / V
+    A[4, 3] = (L_V * cs + 2.0 * V / r * cg) / V - f_ga / V
+    A[4, 4] = (g - V**2 / r) * sg / V
+    B[4, 0], B[4, 1] = L_a * cs / V, -L * ss / V
+    # (eq. 11) dpsi = ts [L sin(sigma) / (V cos(gamma)) + V cos(gamma) e tan(phi) / r]
+    Vcg = V * cg
+    A[5, 0] = ts * (L_r * ss / Vcg - Vcg * e * tphi / r**2)
+    A[5, 2] = ts * Vcg * e / (r * cphi**2)
+    A[5, 3] = ts * (L_V * ss / Vcg - L * ss / (V * Vcg) + cg * e * tphi / r)
+    A[5, 4] = ts * (L * ss * sg / (Vcg * cg) - V * sg * e * tphi / r)
+    A[5, 5] = ts * Vcg * e_p * tphi / r
+    B[5, 0], B[5, 1] = ts * L_a * ss / Vcg, ts * L * cs / Vcg
+    return A, B
+
+
 def flight_quantities(
     r: npt.ArrayLike,
     theta: npt.ArrayLike,

@@ -518,6 +518,32 @@ def test_eom_complex_step_jacobian(veh, convention, j):
         np.testing.assert_allclose(row_cs, row_fd, rtol=1e-5, atol=1e-6 * scale)
 
 
+@pytest.mark.parametrize("veh", [WING_BODY, WAVERIDER], ids=["WB", "WR"])
+@pytest.mark.parametrize("convention", ["north", "east"])
+def test_eom_analytic_jacobian_equals_complex_step(veh, convention):
+    """point_mass_3dof_jacobian (what the reentry models give the solver) against the
+    complex step of point_mass_3dof, column by column, each row on its own scale; with a
+    non-default atmosphere and gravity so that their derivatives enter too."""
+    atm = phys.ExponentialAtmosphere(rho0=1.1, scale_height=7000.0)
+    grav = phys.InverseSquareGravity(mu=3.9e14, radius=6.4e6)
+    kw = dict(vehicle=veh, heading_convention=convention, atmosphere=atm, gravity=grav)
+    args = [STATES[:, k] for k in range(8)]
+    A, B = phys.point_mass_3dof_jacobian(*args, **kw)
+    K = STATES.shape[0]
+    assert A.shape == (6, 6, K) and B.shape == (6, 2, K)
+    J = np.concatenate([A, B], axis=1)
+    for j in range(8):
+        pert = [np.asarray(a, complex) for a in args]
+        pert[j] = pert[j] + 1j * CS_STEP
+        d = point_mass_3dof(*pert, **kw)
+        cs = np.stack([np.imag(d[k]) / CS_STEP for k in phys.STATE_NAMES])
+        for i in range(6):
+            scale = np.max(np.abs(cs[i])) + np.max(np.abs(J[i])) * 1e-3 + 1e-300
+            np.testing.assert_allclose(J[i, j], cs[i], rtol=0, atol=1e-13 * scale,
+                                       err_msg=f"d f_{phys.STATE_NAMES[i]} / d x_{j}")
+    assert np.count_nonzero(np.abs(J) > 0) > 20 * K  # not a vacuous comparison
+
+
 _ANALYTIC_FUNCTIONS = [
     phys.ExponentialAtmosphere.density,
     phys.InverseSquareGravity.acceleration,
