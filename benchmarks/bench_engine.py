@@ -7,6 +7,7 @@ structure with other parameter values pays no compile. Run: python benchmarks/be
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -15,7 +16,8 @@ from scvx_reentry import physics, reentry, solve
 from scvx_reentry.convex import clear_cache
 from scvx_reentry.model.guess import guess_on_grid
 from scvx_reentry.transcription import FunctionEvaluator, Grid
-from scvx_reentry.transcription.linearize import Reference, linearize
+from scvx_reentry.transcription.discretize import interior_steps
+from scvx_reentry.transcription.linearize import Reference, evaluate, linearize
 
 
 def median_time(fn, repeat=20):
@@ -25,6 +27,37 @@ def median_time(fn, repeat=20):
         fn()
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
+
+
+def kkt_factorization_times(model, guess, N):
+    """A new QDLDL factorization (with its AMD ordering) of the working-set KKT matrix
+    against a numerical refactorization in the kept ordering (convex/active_set.py)."""
+    import qdldl
+
+    from scvx_reentry.convex import active_set
+
+    captured = []
+    original = active_set._factorize
+
+    def capture(Ku, previous=None):
+        captured.append(Ku.copy())
+        return original(Ku, previous)
+
+    active_set._factorize = capture
+    try:
+        solve(model, nodes=N, guess=guess, max_iterations=6, substeps=8)
+    finally:
+        active_set._factorize = original
+    if not captured:
+        print(f"  N={N}: no working-set KKT matrix was factorized")
+        return
+    Ku = captured[-1]
+    fresh = median_time(lambda: qdldl.Solver(Ku, upper=True))
+    lu = qdldl.Solver(Ku, upper=True)
+    again = median_time(lambda: lu.update(Ku, upper=True))
+    print(f"  N={N}: working-set KKT matrix {Ku.shape[0]} x {Ku.shape[0]}: new factorization "
+          f"(AMD ordering + numeric) {1e3 * fresh:.1f} ms, refactorization in the kept "
+          f"ordering {1e3 * again:.2f} ms (median of 20)")
 
 
 def main():
@@ -37,26 +70,47 @@ def main():
         grid = Grid.uniform(N)
         X, U, tf = guess_on_grid(spec, grid.tau, guess)
         ev = FunctionEvaluator(spec, dict(spec.parameters))
-        for sub in (4, 8):
-            t = median_time(lambda: linearize(spec, ev, grid, Reference(X, U, tf), sub))
+        xk, uk = X[:-1].T.copy(), U[:-1].T.copy()
+        spec_cs = dataclasses.replace(spec, dynamics_jacobian=None)
+        ev_cs = FunctionEvaluator(spec_cs, dict(spec.parameters))
+        t_an = median_time(lambda: ev.dynamics_jacobian(xk, uk), 200)
+        t_cs = median_time(lambda: ev_cs.dynamics_jacobian(xk, uk), 200)
+        print(f"  N={N}: dynamics with Jacobians at {N - 1} points: analytic "
+              f"(physics.point_mass_3dof_jacobian) {1e3 * t_an:.2f} ms, complex step "
+              f"{1e3 * t_cs:.2f} ms (median of 200)")
+        for sub in (4, 8):  # with the path constraints at every substep, as in the solve
+            interior = interior_steps(sub, sub - 1)
+            t = median_time(lambda: linearize(spec, ev, grid, Reference(X, U, tf), sub,
+                                              interior))
             print(f"  N={N}: one linearization + discretization, {sub} RK4 substeps: "
                   f"{1e3 * t:.1f} ms (median of 20)")
+        t = median_time(lambda: evaluate(spec, ev, grid, Reference(X, U, tf), 8, interior))
+        print(f"  N={N}: one trial point (propagation and functions, no derivatives), 8 RK4 "
+              f"substeps: {1e3 * t:.1f} ms (median of 20)")
     for N in (100, 200):
         clear_cache()
+        first = solve(model, nodes=N, guess=guess, max_iterations=2, substeps=8)  # compiles
         sol = solve(model, nodes=N, guess=guess, max_iterations=15, substeps=8)
         h = sol.history
-        clar = np.array([r.t_solver for r in h])
-        outside = np.array([r.t_discretize + r.t_cvxpy for r in h])
+        clarabel = np.array([r.t_solver - r.t_active_set for r in h])
+        qp = np.array([r.t_solver for r in h])
+        whole = np.array([r.t_iteration for r in h])
         print(f"  N={N}: first solve compile (DPP canonicalization + first Clarabel call) "
-              f"{sol.timing['compile_s']:.2f} s")
-        kkt = np.array([r.t_active_set for r in h])
-        print(f"  N={N}: per iteration (median of {len(h)}): QP solves (Clarabel calls incl. setup, "
-              f"active-set corrections) {1e3 * np.median(clar):.1f} ms, "
-              f"outside them {1e3 * np.median(outside):.1f} ms "
-              f"({100 * np.median(outside / clar):.0f} %)")
-        print(f"  N={N}: counting the active-set corrections as outside: Clarabel calls "
-              f"{1e3 * np.median(clar - kkt):.1f} ms, outside {1e3 * np.median(outside + kkt):.1f} ms "
-              f"({100 * np.median((outside + kkt) / (clar - kkt)):.0f} %)")
+              f"{first.timing['compile_s']:.2f} s")
+        print(f"  N={N}: per iteration (median of {len(h)}): whole iteration "
+              f"{1e3 * np.median(whole):.1f} ms = Clarabel calls (setup and solve) "
+              f"{1e3 * np.median(clarabel):.1f} ms + outside them "
+              f"{1e3 * np.median(whole - clarabel):.1f} ms, of which discretization "
+              f"{1e3 * np.median([r.t_discretize for r in h]):.1f} ms, CVXPY "
+              f"{1e3 * np.median([r.t_cvxpy for r in h]):.1f} ms, working-set QP solves "
+              f"{1e3 * np.median([r.t_active_set for r in h]):.1f} ms")
+        print(f"  N={N}: time outside Clarabel / Clarabel's own time: median "
+              f"{100 * np.median((whole - clarabel) / clarabel):.0f} %, whole solve "
+              f"{100 * (whole.sum() - clarabel.sum()) / clarabel.sum():.0f} % "
+              f"(counting the working-set solves as QP time: "
+              f"{100 * (whole.sum() - qp.sum()) / qp.sum():.0f} %)")
+        if N == 100:
+            kkt_factorization_times(model, guess, N)
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,
                      parameters={"qdot_max": 1.0e6, "q_max": 300e3})
         print(f"  N={N}: second solve, other parameter values: cached subproblem = "

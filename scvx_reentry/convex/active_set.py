@@ -35,14 +35,64 @@ import scipy.sparse.linalg as spla
 __all__ = ["ActiveSetQP"]
 
 
-def _factorize(K):
-    """LDL' of the quasi-definite KKT matrix by QDLDL (installed with cvxpy: 4.5 ms for
-    the seed problem's 9159 x 9159 system), else SuperLU (35 ms)."""
+def _factorize(Ku, previous=None):
+    """LDL' of the quasi-definite KKT matrix given by its upper triangle ``Ku`` (CSC).
+
+    By QDLDL (a dependency of cvxpy): a new factorization orders the matrix (AMD) first,
+    5.9 ms for the wing-body subproblem at N = 100; ``previous``, a factorization of a
+    matrix with the same pattern, is refactorized numerically in its ordering instead
+    (0.6 ms; benchmarks/bench_engine.py). Without QDLDL, SuperLU of the full matrix."""
     try:
         import qdldl
     except ImportError:  # pragma: no cover - cvxpy requires qdldl
-        return spla.splu(K, permc_spec="COLAMD")
-    return qdldl.Solver(K)
+        return spla.splu(sp.csc_matrix(Ku + sp.triu(Ku, 1).T), permc_spec="COLAMD")
+    if previous is not None:
+        previous.update(Ku, upper=True)
+        return previous
+    return qdldl.Solver(Ku, upper=True)
+
+
+class _Structure:
+    """The pattern of the full KKT matrix's upper triangle for the patterns of ``P`` and
+    ``A`` (CSC), shared by every QP with the same patterns (every subproblem of one
+    compiled problem, in practice).
+
+    The COO entries, in order: the strictly upper entries of ``P``, the diagonal (n, with
+    the regularization), ``A'`` above the diagonal, the (2,2) diagonal; ``order`` maps the
+    CSC positions to them.
+    """
+
+    def __init__(self, P, A, reg: float):
+        rows_A, n = A.shape
+        self.key = (A.shape, P.indptr.copy(), P.indices.copy(), A.indptr.copy(),
+                    A.indices.copy())
+        P_row = P.indices
+        P_col = np.repeat(np.arange(n), np.diff(P.indptr))
+        self.P_off = np.flatnonzero(P_row < P_col)
+        self.P_diag = np.flatnonzero(P_row == P_col)
+        self.P_diag_index = P_row[self.P_diag]
+        self.P_off_row, self.P_off_col = P_row[self.P_off], P_col[self.P_off]
+        self.A_row = A.indices
+        A_col = np.repeat(np.arange(n), np.diff(A.indptr))
+        i_a = self.P_off.size + n
+        self.a = slice(i_a, i_a + A.indices.size)
+        self.d = slice(i_a + A.indices.size, None)
+        dim = n + rows_A
+        size = self.d.start + rows_A
+        pos = sp.csc_matrix(
+            (np.arange(size, dtype=float),
+             (np.concatenate([self.P_off_row, np.arange(n), A_col, n + np.arange(rows_A)]),
+              np.concatenate([self.P_off_col, np.arange(n), n + self.A_row,
+                              n + np.arange(rows_A)]))), shape=(dim, dim))
+        self.order = pos.data.astype(np.intp)  # CSC position -> COO entry
+        self.indices, self.indptr, self.shape = pos.indices, pos.indptr, pos.shape
+
+    def matches(self, P, A) -> bool:
+        """Whether ``P`` and ``A`` have this structure's patterns."""
+        shape, pp, pi, ap, ai = self.key
+        return (A.shape == shape and np.array_equal(P.indptr, pp)
+                and np.array_equal(P.indices, pi) and np.array_equal(A.indptr, ap)
+                and np.array_equal(A.indices, ai))
 
 
 class ActiveSetQP:
@@ -52,9 +102,16 @@ class ActiveSetQP:
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
     the set does not change), adds every inequality the new point violates or else drops
     every active inequality with a negative multiplier, for at most ``MAX_CHANGES``
-    changes (none when more than ``MAX_MOVES`` inequalities would have to move). The answer is returned only when it meets the KKT conditions of the full QP
-    (equality rows to ``TOL_EQ``, inequalities to ``TOL``, multipliers >= ``-TOL_DUAL``),
-    so it is the QP's solution; otherwise None and the caller solves with Clarabel.
+    changes (none when more than ``MAX_MOVES`` inequalities would have to move). The
+    answer is returned only when it meets the KKT conditions of the full QP (equality
+    rows to ``TOL_EQ``, inequalities to ``TOL``, multipliers >= ``-TOL_DUAL``), so it is
+    the QP's solution; otherwise None and the caller solves with Clarabel.
+
+    Every working set has the KKT matrix of ALL rows, ``[[P + reg I, A'], [A, D]]``, with
+    the rows outside the set switched off (their entries of ``A`` zero, ``D_ii = -1``, so
+    their multipliers are zero) and ``D_ii = -reg`` on the set. The pattern is then the
+    same for every working set and every QP of the same structure, and each change of
+    the set is a numerical refactorization in one fixed ordering.
 
     Parameters
     ----------
@@ -64,52 +121,83 @@ class ActiveSetQP:
         Row counts of the zero cone and of the nonnegative cone (no other cones).
     s, z : arrays
         Slacks and duals of the earlier solution.
+    previous : ActiveSetQP, optional
+        A solver of an earlier QP; its factorization is reused (refactorized in place,
+        so ``previous`` must not solve again) when the patterns agree.
     """
 
     TOL = 1e-7  # relative tolerance of the inequalities
     TOL_EQ = 1e-8  # of the equality rows: Clarabel's tol_feas (an active set that
     # over-determines the new point gives a least-squares answer: refused here)
     TOL_DUAL = 1e-7  # relative tolerance of the multipliers' sign
-    REG = 1e-10  # regularization of the (1,1) and (2,2) blocks
+    REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
     MAX_CHANGES = 4  # working-set changes per solve before giving up
     MAX_MOVES = 10  # give up at once when more inequalities must enter or leave
     refusal = ""  # why the last solve returned None (empty after a success)
 
-    def __init__(self, P, q, A, b, zero: int, nonneg: int, s, z):
+    def __init__(self, P, q, A, b, zero: int, nonneg: int, s, z,
+                 previous: "ActiveSetQP | None" = None):
         self.q = np.asarray(q, float).copy()
-        n = A.shape[1]
+        P, A = sp.csc_matrix(P), sp.csc_matrix(A)
+        rows_A, n = A.shape
         self.n, self.zero, self.nonneg = n, zero, nonneg
         self.ineq = np.arange(zero, zero + nonneg)
-        Pt = sp.triu(P, format="coo")
-        off = Pt.row != Pt.col
-        # the full symmetric P and its regularized diagonal, in COO, for every assembly
-        self._P_coo = (np.concatenate([Pt.row, Pt.col[off], np.arange(n)]),
-                       np.concatenate([Pt.col, Pt.row[off], np.arange(n)]),
-                       np.concatenate([Pt.data, Pt.data[off], np.full(n, self.REG)]))
-        self.Pfull = sp.csr_matrix((np.concatenate([Pt.data, Pt.data[off]]),
-                                    (self._P_coo[0][:-n], self._P_coo[1][:-n])), shape=(n, n))
-        self.A = sp.csr_matrix(A)
+        self.A = A
+        st = previous._st if previous is not None else None
+        if st is None or not st.matches(P, A):
+            st = _Structure(P, A, self.REG)
+        self._st = st
+        # the upper triangle's entries in the COO order of the pattern (see _Structure)
+        self._Pdiag = np.zeros(n)
+        self._Pdiag[st.P_diag_index] = P.data[st.P_diag]
+        self._Poff = P.data[st.P_off]
+        self._Pdiag_reg = self._Pdiag + self.REG
+        self._A_data = A.data
+        self._vals = np.concatenate([self._Poff, self._Pdiag_reg, A.data,
+                                     np.full(rows_A, -self.REG)])
+        self.Ku = sp.csc_matrix((np.empty(st.order.size), st.indices, st.indptr),
+                                shape=st.shape)
+        reuse = previous is not None and previous._st is st and previous.lu is not None
+        self.lu = previous.lu if reuse else None  # same pattern: its ordering serves
+        self._fresh = not reuse
         self._set_working(self.ineq[s[zero:zero + nonneg] < z[zero:zero + nonneg]])
 
+    def _quadratic(self, x: np.ndarray) -> float:
+        """``x' P x`` from the upper triangle."""
+        st = self._st
+        return (2.0 * float(self._Poff @ (x[st.P_off_row] * x[st.P_off_col]))
+                + float(self._Pdiag @ (x * x)))
+
     def _set_working(self, active: np.ndarray) -> None:
-        """Factorize the KKT matrix ``[[P + reg I, A_E'], [A_E, -reg I]]`` of the equality
-        rows and the inequalities ``active`` (one COO assembly)."""
+        """Refactorize the KKT matrix for the equality rows and the inequalities
+        ``active`` (see the class docstring: the other rows switched off)."""
         n = self.n
         self.active = np.sort(active)
         self.E = np.concatenate([np.arange(self.zero), self.active])
         self.inactive = np.setdiff1d(self.ineq, self.active, assume_unique=True)
-        AE = self.A[self.E].tocoo()
-        m = AE.shape[0]
-        pr, pc, pv = self._P_coo
-        rows = np.concatenate([pr, n + AE.row, AE.col, n + np.arange(m)])
-        cols = np.concatenate([pc, AE.col, n + AE.row, n + np.arange(m)])
-        vals = np.concatenate([pv, AE.data, AE.data, np.full(m, -self.REG)])
-        self.K = sp.csc_matrix((vals, (rows, cols)), shape=(n + m, n + m))
-        self.reg = np.concatenate([np.full(n, self.REG), np.full(m, -self.REG)])
-        self.lu = _factorize(self.K)
+        on = np.zeros(self.A.shape[0], bool)
+        on[self.E] = True
+        self._on = on
+        st = self._st
+        vals = self._vals.copy()
+        vals[st.a] = np.where(on[st.A_row], self._A_data, 0.0)
+        d22 = np.where(on, -self.REG, -1.0)
+        vals[st.d] = d22
+        self.Ku.data = vals[st.order]
+        self._KuT = self.Ku.T  # a view of the new data
+        # K - diag(reg): the unregularized matrix the solutions are refined against
+        self._diag = np.concatenate([self._Pdiag_reg, d22])
+        self.reg = np.concatenate([np.full(n, self.REG), np.where(on, -self.REG, 0.0)])
+        try:
+            self.lu = _factorize(self.Ku, None if self._fresh else self.lu)
+        except Exception:
+            self.lu = None  # a failed refactorization is not reused
+            raise
+        self._fresh = False
 
     @classmethod
-    def build(cls, P, q, A, b, zero: int, nonneg: int, s, z) -> "ActiveSetQP | None":
+    def build(cls, P, q, A, b, zero: int, nonneg: int, s, z,
+              previous: "ActiveSetQP | None" = None) -> "ActiveSetQP | None":
         """The working-set solver started at the solution ``(s, z)``, or None when it cannot
         serve: a vertex (as many active rows as variables, which any change of ``b`` moves
         off) or a singular KKT matrix."""
@@ -117,17 +205,20 @@ class ActiveSetQP:
         if zero + int(np.count_nonzero(s[lo:hi] < z[lo:hi])) >= A.shape[1]:
             return None
         try:
-            return cls(P, q, A, b, zero, nonneg, s, z)
+            return cls(P, q, A, b, zero, nonneg, s, z, previous)
         except (RuntimeError, ValueError):  # singular KKT matrix
             return None
 
     def _kkt_point(self, b: np.ndarray):
-        """Solution ``(x, y)`` of the working set's KKT system for ``b``."""
-        rhs = np.concatenate([-self.q, b[self.E]])
+        """Solution ``(x, y)`` of the working set's KKT system for ``b`` (``y`` on the rows
+        ``E``)."""
+        rhs = np.concatenate([-self.q, np.where(self._on, b, 0.0)])
         sol = self.lu.solve(rhs)
+        Ku, KuT = self.Ku, self._KuT
         for _ in range(2):  # refine against the unregularized KKT matrix K - diag(reg)
-            sol = sol + self.lu.solve(rhs - (self.K @ sol - self.reg * sol))
-        return sol[:self.n], sol[self.n:]
+            Ks = Ku @ sol + KuT @ sol - self._diag * sol
+            sol = sol + self.lu.solve(rhs - (Ks - self.reg * sol))
+        return sol[:self.n], sol[self.n:][self.E]
 
     def solve(self, b: np.ndarray):
         """A Clarabel-like solution for the constraint vector ``b``, or None when no
@@ -175,6 +266,6 @@ class ActiveSetQP:
         z[self.active] = np.maximum(z[self.active], 0.0)
         s = np.zeros(b.shape[0])
         s[self.inactive] = np.maximum(slack[self.inactive], 0.0)
-        obj = 0.5 * float(x @ (self.Pfull @ x)) + float(self.q @ x)
+        obj = 0.5 * self._quadratic(x) + float(self.q @ x)
         return SimpleNamespace(status="Solved", x=x, z=z, s=s, obj_val=obj,
                                solve_time=time.perf_counter() - t0, iterations=change)

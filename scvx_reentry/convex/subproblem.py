@@ -64,11 +64,12 @@ class SubproblemResult:
     s: np.ndarray | None = None
     s_int: np.ndarray | None = None  # interior buffers (N-1, q P)
     lam: np.ndarray | None = None  # multipliers of the dynamics (N-1, n), scaled
-    solve_time: float = 0.0  # time solving the QP (s): the Clarabel call (setup and solve),
-    # or the active-set KKT factorization and solve
+    solve_time: float = 0.0  # time in the QP solvers (s): the Clarabel call (setup and
+    # solve) and the working-set attempt (KKT factorizations and solves)
     wall_time: float = 0.0  # whole cvxpy solve call (s)
     iterations: int = 0
     method: str = "clarabel"  # or "active-set" (a correction re-solved on the active set)
+    active_set_time: float = 0.0  # part of solve_time in the working-set attempt (s)
 
 
 class _SparseParameter(cp.Parameter):
@@ -86,6 +87,19 @@ class _SparseParameter(cp.Parameter):
     @value.setter
     def value(self, val) -> None:
         cp.Parameter.value.fset(self, val)
+
+
+def _assign_dense(p: cp.Parameter, v) -> None:
+    """``p.value = v`` for a dense Parameter, with CVXPY's projection check run only for
+    the nonnegative ones (the others have no attribute to check; the check costs 0.1 ms
+    a call, 40 calls an iteration)."""
+    if p.attributes["nonneg"]:
+        p.value = v
+        return
+    arr = np.array(v, dtype=float)  # a copy: the caller may reuse its array
+    if arr.shape != p.shape:
+        raise ValueError(f"parameter {p.name()!r} has shape {p.shape}, got {arr.shape}")
+    p.save_value(arr)
 
 
 class BlockParameter:
@@ -114,9 +128,15 @@ class BlockParameter:
 
     def assign(self, blocks: np.ndarray) -> None:
         """Set the value from dense blocks ``(K, a, b)``."""
-        self.param.value_sparse = sp.coo_array(
-            (np.ascontiguousarray(blocks, dtype=float).ravel(), (self.rows, self.cols)),
-            shape=self.shape)
+        data = np.ascontiguousarray(blocks, dtype=float).ravel()
+        if data.size != self.rows.size:
+            raise ValueError(f"parameter {self.param.name()!r} takes {self.K} blocks of "
+                             f"shape ({self.a}, {self.b}), got {np.shape(blocks)}")
+        # the entries are in the canonical order of the sparsity pattern by construction,
+        # so CVXPY's check of the pattern (sort, compare, project: 1.2 ms a call at
+        # N = 100, 7 % of the time outside Clarabel) is skipped
+        self.param.save_value(sp.coo_array((data, (self.rows, self.cols)),
+                                           shape=self.shape), True)
 
 
 # Clarabel settings of every subproblem solve (Options.clarabel overrides them). Iterative
@@ -278,6 +298,7 @@ class Subproblem:
         self._last = None  # data, solution, chain, inverse data and c of the last solve
         # its KKT system, factorized on demand (False: not usable for this solution)
         self._active: ActiveSetQP | None | bool = None
+        self._active_prev: ActiveSetQP | None = None  # the last one built
         self._c_map = None  # how c enters the constraint vector (found on first use)
 
     @property
@@ -292,7 +313,7 @@ class Subproblem:
             if isinstance(p, BlockParameter):
                 p.assign(v)
             else:
-                p.value = v
+                _assign_dense(p, v)
 
     def solve(self, settings: dict, correction: bool = False) -> SubproblemResult:
         """Solve with Clarabel and map its status (``optimal_inaccurate`` is usable).
@@ -305,7 +326,7 @@ class Subproblem:
         """
         t0 = time.perf_counter()
         opts = {**CLARABEL_DEFAULTS, **settings}
-        method, raw, t_cl = "clarabel", None, 0.0
+        method, raw, t_cl, t_as = "clarabel", None, 0.0, 0.0
         try:
             if correction and self._last is not None:
                 t_as = time.perf_counter()
@@ -339,12 +360,11 @@ class Subproblem:
             self.compile_time = wall
         self.solves += 1
         st = sol.status
-        # Clarabel's setup (equilibration, KKT structure) and solve: the whole call, where
-        # Clarabel's own solve_time leaves the setup out
-        solve_time = t_cl if method == "clarabel" else 0.0
+        # the QP solvers' time: Clarabel's setup (equilibration, KKT structure) and solve,
+        # the whole call, where Clarabel's own solve_time leaves the setup out; and the
+        # working-set attempt, whether it solved the QP or handed it to Clarabel
+        solve_time = t_cl + t_as
         iters = int(sol.attr.get("num_iters") or 0)
-        if method == "active-set":
-            solve_time = t_as  # the QP was solved by the KKT factorization and solve
         if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             status = SubproblemStatus.SOLVED if st == cp.OPTIMAL else SubproblemStatus.INACCURATE
             pv = sol.primal_vars
@@ -369,7 +389,7 @@ class Subproblem:
                                          np.asarray(lam, float).reshape(self.N - 1, self.n)),
                                     s_int=np.maximum(s_int, 0.0).reshape(self.N - 1, -1).copy(),
                                     solve_time=solve_time, wall_time=wall, iterations=iters,
-                                    method=method)
+                                    method=method, active_set_time=t_as)
         self._last = self._active = None
         return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel status {st}",
                                 solve_time=solve_time, wall_time=wall, iterations=iters)
@@ -417,7 +437,9 @@ class Subproblem:
         if self._active is None:  # factorized once per Clarabel solution
             self._active = ActiveSetQP.build(data["P"], data["c"], data["A"], last["b"],
                                              dims.zero, dims.nonneg, np.asarray(raw.s),
-                                             np.asarray(raw.z)) or False
+                                             np.asarray(raw.z), self._active_prev) or False
+            if self._active:
+                self._active_prev = self._active  # its ordering serves the next QPs
         if self._active is False:
             return None
         rows, signs = cmap

@@ -718,6 +718,18 @@ def check_dynamics_output(out, spec: ProblemSpec, K: int, item: str = "dynamics"
             f"{item} must return a dict {{state_name: derivative}}, got {type(out).__name__}"
         )
     names = spec.state_names
+    if len(out) == len(names):  # fast path of the SCvx loop: every state, real arrays (K,)
+        try:
+            F = np.empty((len(names), K))
+            for i, k in enumerate(names):
+                v = out[k]
+                if v.dtype.kind not in "fiu" or v.shape != (K,):
+                    break
+                F[i] = v
+            else:
+                return F
+        except (KeyError, AttributeError):
+            pass  # the checks below name the item and the rule
     missing = [k for k in names if k not in out]
     unknown = [k for k in out if k not in names]
     if missing:

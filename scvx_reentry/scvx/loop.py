@@ -173,6 +173,7 @@ class _Loop:
         ref_res = None  # the subproblem result that produced the current reference
         try:
             for it in range(1, opts.max_iterations + 1):
+                t_it = time.perf_counter()
                 chol = self._chol()  # the quasi-Newton blocks of this iteration's model
                 sub.set_parameters(iteration_values(sub, sc, self.ref, lin, radius,
                                                     self.w_virtual, self.w_buffer,
@@ -213,8 +214,7 @@ class _Loop:
                     sub.set_parameters({"c": c_used})
                     res_j = self._solve_subproblem(settings, correction=True)
                     solves += res_j.method == "clarabel"
-                    if res_j.method == "active-set":
-                        t_kkt += res_j.solve_time
+                    t_kkt += res_j.active_set_time
                     t_solver += res_j.solve_time
                     t_cvxpy += max(res_j.wall_time - res_j.solve_time, 0.0)
                     if res_j.status is SubproblemStatus.FAILED:
@@ -285,7 +285,8 @@ class _Loop:
                     radius=radius, accepted=accepted, subproblem=res.status.value,
                     t_discretize=t_disc, t_solver=t_solver, t_cvxpy=t_cvxpy,
                     solver_iterations=res.iterations, corrected=corrected,
-                    step_length=step_length, solves=solves, t_active_set=t_kkt)
+                    step_length=step_length, solves=solves, t_active_set=t_kkt,
+                    t_iteration=time.perf_counter() - t_it)
                 self.history.append(rec)
                 self._say(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the

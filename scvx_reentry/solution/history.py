@@ -39,9 +39,9 @@ class IterationRecord:
     subproblem : str
         Clarabel status as mapped.
     t_discretize, t_solver, t_cvxpy : float
-        Seconds in linearization/discretization, solving the QPs (inside Clarabel, and the
-        working-set solves of corrections, convex/active_set.py), and in CVXPY around them
-        (with working-set attempts that handed the QP to Clarabel).
+        Seconds in linearization/discretization, in the QP solvers (the Clarabel calls, and
+        the working-set attempts of corrections, convex/active_set.py), and in CVXPY around
+        them (parameter canonicalization, recovery of the variables).
     solver_iterations : int
         Iterations of the QP solve that gave the candidate: Clarabel's interior-point
         iterations, or the working-set changes (0-4) of a correction solved from the last
@@ -52,8 +52,11 @@ class IterationRecord:
         Fraction of the subproblem's step taken: 1, or the backtracking factor (0.5,
         0.25, ...) when the full step failed the ratio test and a shorter one passed.
     t_active_set : float
-        Part of ``t_solver`` spent on corrections re-solved on the active set (KKT
-        factorization and solve, not Clarabel).
+        Part of ``t_solver`` spent in working-set attempts (KKT factorizations and solves,
+        not Clarabel), whether they solved the correction or handed it to Clarabel.
+    t_iteration : float
+        Wall time of the whole iteration (s); what is not in the three parts above is the
+        loop's own work (parameter values, curvature update, ratio test).
     solves : int
         Clarabel solves of this iteration: 1, plus the second-order corrections that could
         not be re-solved on the active set of the previous solution
@@ -82,6 +85,7 @@ class IterationRecord:
     step_length: float = 1.0
     solves: int = 1
     t_active_set: float = 0.0
+    t_iteration: float = 0.0
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -85,3 +85,33 @@ def test_a_changed_active_set_is_found_by_the_working_set_method(b_new):
     np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
     assert np.all(moved.z[1:] >= 0)  # the inequalities; z[0] is the equality's multiplier
     assert np.all((A @ moved.x)[1:] <= b2[1:] + 1e-9)
+
+
+def test_a_qp_of_the_same_pattern_reuses_the_ordering_and_gives_its_own_answer():
+    """A solver built with ``previous`` of the same sparsity pattern refactorizes the kept
+    factorization (no new ordering) and still returns its own QP's solution, also its
+    objective value; a QP of another pattern gets a factorization of its own."""
+    P, q, A, b, sol = qp(1.0)
+    first = ActiveSetQP(P, q, A, b, 1, 6, np.array(sol.s), np.array(sol.z))
+    q2 = q + np.array([0.3, -0.2, 0.1, 0.0, -0.4, 0.2])
+    P2 = 2.0 * P
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    cones = [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(6)]
+    ref = clarabel.DefaultSolver(P2, q2, A, b, cones, settings).solve()
+    second = ActiveSetQP(P2, q2, A, b, 1, 6, np.array(ref.s), np.array(ref.z), previous=first)
+    assert second.lu is first.lu and second._st is first._st
+    got = second.solve(b)
+    assert got is not None, second.refusal
+    np.testing.assert_allclose(got.x, ref.x, atol=1e-6)
+    np.testing.assert_allclose(got.obj_val, ref.obj_val, rtol=1e-6)
+    # another pattern: an extra off-diagonal entry in P
+    P3 = (P2 + sp.csc_matrix(([0.1, 0.1], ([0, 1], [1, 0])), shape=(6, 6))).tocsc()
+    ref3 = clarabel.DefaultSolver(sp.triu(P3, format="csc"), q2, A, b, cones, settings).solve()
+    third = ActiveSetQP(P3, q2, A, b, 1, 6, np.array(ref3.s), np.array(ref3.z),
+                        previous=second)
+    assert third._st is not second._st and third.lu is not second.lu
+    got3 = third.solve(b)
+    assert got3 is not None, third.refusal
+    np.testing.assert_allclose(got3.x, ref3.x, atol=1e-6)
+    np.testing.assert_allclose(got3.obj_val, ref3.obj_val, rtol=1e-6)
