@@ -126,6 +126,7 @@ def _run_record(sol, wall: float) -> dict:
     disc = float(sum(getattr(r, "t_discretize", 0.0) for r in h))
     cvx = float(sum(getattr(r, "t_cvxpy", 0.0) for r in h))
     clar = float(sum(getattr(r, "t_solver", 0.0) for r in h))
+    kkt = float(sum(getattr(r, "t_active_set", 0.0) for r in h))
     total = float(tm.get("total_s", wall))
     compile_s = float(tm.get("compile_s", 0.0) or 0.0)
     return dict(status=sol.status.name, success=bool(sol.success), iterations=int(sol.iterations),
@@ -135,6 +136,7 @@ def _run_record(sol, wall: float) -> dict:
                 total_s=total, compile_s=compile_s, cached=bool(tm.get("cached_subproblem", False)),
                 build_s=float(tm.get("build_s", 0.0) or 0.0), wall_s=wall,
                 t_discretize=disc, t_cvxpy=cvx, t_solver=clar, t_other=total - disc - cvx - clar,
+                t_active_set=kkt,
                 objective=float(sol.objective), tf=float(sol.tf))
 
 
@@ -395,13 +397,17 @@ def scvx_stats(res: dict) -> dict:
     it = np.array([r["iterations"] for r in runs])
     med = float(np.median(t))
     k = int(np.argmin(np.abs(t - med)))
-    sums = {key: float(np.mean([r[key] for r in runs])) for key in ("t_discretize", "t_cvxpy", "t_solver", "t_other")}
+    sums = {key: float(np.mean([r.get(key, 0.0) for r in runs]))
+            for key in ("t_discretize", "t_cvxpy", "t_solver", "t_other", "t_active_set")}
     tot = float(np.mean([r["total_s"] for r in runs]))
+    clarabel = max(sums["t_solver"] - sums["t_active_set"], 1e-12)
     return dict(median_s=med, min_s=float(t.min()), max_s=float(t.max()), iterations=int(runs[k]["iterations"]),
                 iter_set=sorted(set(it.tolist())), rejected=int(runs[k]["rejected"]),
                 per_iter_s=float(np.median(t / np.maximum(it, 1))), status=runs[k]["status"],
                 success=all(r["success"] for r in runs), total_mean_s=tot,
-                outside_pct=100.0 * (sums["t_discretize"] + sums["t_cvxpy"]) / max(sums["t_solver"], 1e-12),
+                # everything but the QP solvers (Clarabel, working set) against them
+                outside_pct=100.0 * (tot - sums["t_solver"]) / max(sums["t_solver"], 1e-12),
+                outside_clarabel_pct=100.0 * (tot - clarabel) / clarabel,
                 all_cached=all(r["cached"] for r in runs), compile_in_runs=any(not r["cached"] for r in runs),
                 objective_spread=float(np.ptp([r["objective"] for r in runs])), **sums)
 
@@ -486,11 +492,15 @@ def evaluate_goals(data: dict) -> list[dict]:
     for p, s, ss in at_goal_n():
         it = max(ss["iterations"], 1)
         oks.append(ss["outside_pct"] < GOAL_OUTSIDE)
-        parts.append(f"{p}: ({1e3 * ss['t_discretize'] / it:.1f} + {1e3 * ss['t_cvxpy'] / it:.1f}) ms vs "
-                     f"{1e3 * ss['t_solver'] / it:.1f} ms = **{ss['outside_pct']:.0f} %**")
-    goals.append(dict(goal=f"(2) per iteration at N = {GOAL_N}: discretization + CVXPY overhead < {GOAL_OUTSIDE:g} % "
-                           "of the QP solve time (Clarabel calls and active-set corrections)", value="; ".join(parts) or "needs N = 100",
-                      verdict=verdict(oks)))
+        out = ss["total_mean_s"] - ss["t_solver"]
+        parts.append(f"{p}: {1e3 * out / it:.1f} ms vs {1e3 * ss['t_solver'] / it:.1f} ms = "
+                     f"**{ss['outside_pct']:.0f} %** (Clarabel alone: "
+                     f"{1e3 * (ss['t_solver'] - ss['t_active_set']) / it:.1f} ms, outside it "
+                     f"{ss['outside_clarabel_pct']:.0f} %)")
+    goals.append(dict(goal=f"(2) per iteration at N = {GOAL_N}: time outside the QP solvers (discretization, "
+                           f"CVXPY, the loop) < {GOAL_OUTSIDE:g} % of the QP solvers' time (the Clarabel calls "
+                           "and the working-set solves of hot starts and corrections)",
+                      value="; ".join(parts) or "needs N = 100", verdict=verdict(oks)))
     # (3)
     parts, oks = [], []
     for p in seeds:
@@ -645,12 +655,12 @@ def render(data: dict, out: Path) -> Path:
         "solves. **solve time** = `sol.timing['total_s']` (transcription, SCvx loop, subproblems; not the model "
         "declaration or the guess simulation), median of the R solves; if a timed solve was not cached its compile "
         "is subtracted. Split of a solve: discretization = sum of the history's `t_discretize`, CVXPY overhead = "
-        "sum of `t_cvxpy` (CVXPY's parameter update, problem data and result unpacking around Clarabel, and the "
-        "working-set attempts that ended by handing the QP to Clarabel), QP solves = sum of `t_solver` (each "
-        "Clarabel call including its setup, and the second-order corrections solved by the working-set method "
-        "from the last active set, KKT-checked, scvx_reentry/convex/active_set.py), other = the rest of `total_s` (the loop's bookkeeping, "
-        "cost evaluation, BFGS updates, ...); means over the R solves. Rejected = history records with "
-        "`accepted == False`.")
+        "sum of `t_cvxpy` (CVXPY's parameter update, problem data and result unpacking around the solvers), "
+        "QP solves = sum of `t_solver` (each Clarabel call including its setup, and every attempt of the "
+        "working-set method, scvx_reentry/convex/active_set.py, on hot-started subproblems and second-order "
+        "corrections, whether it solved the QP, KKT-checked, or handed it to Clarabel; `t_active_set` is that "
+        "part), other = the rest of `total_s` (the loop's bookkeeping, cost evaluation, BFGS updates, ...); "
+        "means over the R solves. Rejected = history records with `accepted == False`.")
     L.append(
         "* **peak memory**: `resource.getrusage(RUSAGE_SELF).ru_maxrss` of the worker process at the end of its "
         "solves (so it includes the interpreter and the imports: *after imports* gives that baseline); not "

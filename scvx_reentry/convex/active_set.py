@@ -131,8 +131,8 @@ class ActiveSetQP:
     # over-determines the new point gives a least-squares answer: refused here)
     TOL_DUAL = 1e-7  # relative tolerance of the multipliers' sign
     REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
-    MAX_CHANGES = 4  # working-set changes per solve before giving up
-    MAX_MOVES = 10  # give up at once when more inequalities must enter or leave
+    MAX_CHANGES = 10  # working-set changes per solve before giving up
+    MAX_MOVES = 60  # give up at once when more inequalities must enter or leave
     refusal = ""  # why the last solve returned None (empty after a success)
 
     def __init__(self, P, q, A, b, zero: int, nonneg: int, s, z,
@@ -174,10 +174,10 @@ class ActiveSetQP:
         n = self.n
         self.active = np.sort(active)
         self.E = np.concatenate([np.arange(self.zero), self.active])
-        self.inactive = np.setdiff1d(self.ineq, self.active, assume_unique=True)
         on = np.zeros(self.A.shape[0], bool)
         on[self.E] = True
         self._on = on
+        self.inactive = self.ineq[~on[self.ineq]]
         st = self._st
         vals = self._vals.copy()
         vals[st.a] = np.where(on[st.A_row], self._A_data, 0.0)

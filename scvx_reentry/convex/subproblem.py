@@ -315,18 +315,26 @@ class Subproblem:
             else:
                 _assign_dense(p, v)
 
-    def solve(self, settings: dict, correction: bool = False) -> SubproblemResult:
+    def reset(self) -> None:
+        """Forget the last solution, so that the next solve does not start from it (each
+        SCvx solve calls this first: its results must not depend on earlier solves)."""
+        self._last = self._active = None
+
+    def solve(self, settings: dict, correction: bool = False,
+              hot_start: bool = False) -> SubproblemResult:
         """Solve with Clarabel and map its status (``optimal_inaccurate`` is usable).
 
         With ``correction=True`` (a second-order correction: only the Parameter ``"c"``
         changed since the last solve) the QP is first solved by the working-set method of
-        :mod:`.active_set`, started at the active set of the last Clarabel solution, with
-        the constraint vector moved by the change of ``c`` alone; Clarabel solves it only
-        when that method finds no KKT point. ``SubproblemResult.method`` says which.
+        :mod:`.active_set`, started at the active set of the last solution, with the
+        constraint vector moved by the change of ``c`` alone. With ``hot_start=True`` any
+        QP is first solved by that method from the last solution's active set, on the new
+        problem data. Clarabel solves the QP only when the method finds no KKT point.
+        ``SubproblemResult.method`` says which solved it.
         """
         t0 = time.perf_counter()
         opts = {**CLARABEL_DEFAULTS, **settings}
-        method, raw, t_cl, t_as = "clarabel", None, 0.0, 0.0
+        method, raw, t_cl, t_as, data = "clarabel", None, 0.0, 0.0, None
         try:
             if correction and self._last is not None:
                 t_as = time.perf_counter()
@@ -334,9 +342,21 @@ class Subproblem:
                 t_as = time.perf_counter() - t_as
                 if raw is not None:
                     method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
-            if raw is None:
+            elif hot_start and self._last is not None:
                 data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
                                                                  solver_opts=opts)
+                t_as = time.perf_counter()
+                raw = self._hot_start(data)
+                t_as = time.perf_counter() - t_as
+                if raw is not None:
+                    method = "active-set"
+                    self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
+                                      b=np.array(data["b"], float),
+                                      c=np.array(self.P["c"].value, float))
+            if raw is None:
+                if data is None:
+                    data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
+                                                                     solver_opts=opts)
                 # a new Clarabel solver every time: reusing the solver object and
                 # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
                 # but made the answers depend on the problems solved before
@@ -418,6 +438,31 @@ class Subproblem:
             else:
                 self._c_map = False
         return self._c_map or None
+
+    def _hot_start(self, data):
+        """The QP of ``data`` solved by the working-set method from the active set of the
+        last solution, or None (then ``self._active`` is cleared). On success the solver
+        becomes ``self._active``, its working set the new solution's active set."""
+        from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
+
+        raw_prev = self._last["raw"]
+        self._active = None
+        dims = data[ConicSolver.DIMS]
+        if dims.soc or dims.psd or dims.exp or getattr(dims, "p3d", None):
+            return None
+        if raw_prev.s is None or raw_prev.z is None or str(raw_prev.status) != "Solved":
+            return None
+        b = np.array(data["b"], float)
+        act = ActiveSetQP.build(data["P"], data["c"], data["A"], b, dims.zero, dims.nonneg,
+                                np.asarray(raw_prev.s), np.asarray(raw_prev.z),
+                                self._active_prev)
+        if act is None:
+            return None
+        self._active_prev = act
+        raw = act.solve(b)
+        if raw is not None:
+            self._active = act
+        return raw
 
     def _active_set_solve(self):
         """Clarabel-like solution on the active set of the last Clarabel solution for the

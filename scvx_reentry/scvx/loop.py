@@ -153,6 +153,7 @@ class _Loop:
                                      len(self.interior), proximal=opts.w_proximal > 0)
         self.sub, self.cached = sub, cached
         sub.set_parameters(static_values(sub, spec, sc))
+        sub.reset()  # no hot start from another solve
         bounds = scaled_bounds(spec, sc)
         settings = dict(opts.clarabel)
         self._say(f"scvx_reentry: {spec.name!r}, N={self.grid.N}, n={spec.n}, m={spec.m}, "
@@ -180,7 +181,7 @@ class _Loop:
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
                                                     chol, bounds))
-                res = self._solve_subproblem(settings)
+                res = self._solve_subproblem(settings, hot_start=opts.qp_hot_start)
                 if res.status is SubproblemStatus.FAILED:
                     failures += 1
                     self._say(f"{it:4d}  subproblem failed ({res.message}); radius "
@@ -201,7 +202,7 @@ class _Loop:
                 rho = -np.inf if bad else ratio(J_ref - J_c, J_ref - L, J_ref)
                 t_solver, t_cvxpy = res.solve_time, max(res.wall_time - res.solve_time, 0.0)
                 corrected = False
-                solves, t_kkt = 1, 0.0
+                solves, t_kkt = int(res.method == "clarabel"), res.active_set_time
                 # second-order corrections: re-solve with each interval's linearization
                 # error at the latest candidate added to c_k (same reference, same
                 # prediction L); keep the best ratio
@@ -361,11 +362,11 @@ class _Loop:
         return self._finish(Status.MAX_ITERATIONS, f"stopping test not passed after "
                             f"{opts.max_iterations} iterations", lin, ref_res)
 
-    def _solve_subproblem(self, settings, correction: bool = False):
+    def _solve_subproblem(self, settings, correction: bool = False, hot_start: bool = False):
         """``Subproblem.solve``, with any exception of the convex solve mapped to FAILED
         (the loop retries with a smaller trust region)."""
         try:
-            return self.sub.solve(settings, correction=correction)
+            return self.sub.solve(settings, correction=correction, hot_start=hot_start)
         except KeyboardInterrupt:
             raise
         except Exception as exc:  # a crash of CVXPY or Clarabel is a failed subproblem

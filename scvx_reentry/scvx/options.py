@@ -73,6 +73,11 @@ class Options:
         At most this many corrections per iteration: while the ratio is below ``rho2``,
         re-solve with the latest candidate's linearization errors added to the dynamics
         (the step keeps its prediction); 0 disables them.
+    qp_hot_start : bool
+        Solve each subproblem first by the working-set method of ``convex/active_set.py``
+        started at the active set of the previous subproblem's solution (as SQP codes
+        hot-start their QPs); Clarabel solves it when that method finds no point that
+        meets the QP's KKT conditions within its few working-set changes.
     backtracking : int
         When the (corrected) step fails the ratio test, try up to this many shorter steps
         ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized
@@ -130,6 +135,7 @@ class Options:
     tol_buffer: float = 1e-6
     tol_defect: float = 1e-6
     second_order_correction: int = 4
+    qp_hot_start: bool = True
     backtracking: int = 2
     stall_iterations: int = 20
     stall_decrease: float = 0.02

@@ -115,3 +115,44 @@ def test_a_qp_of_the_same_pattern_reuses_the_ordering_and_gives_its_own_answer()
     assert got3 is not None, third.refusal
     np.testing.assert_allclose(got3.x, ref3.x, atol=1e-6)
     np.testing.assert_allclose(got3.obj_val, ref3.obj_val, rtol=1e-6)
+
+
+def test_a_hot_started_subproblem_equals_a_full_solve():
+    """A changed subproblem (objective gradient, box) solved by the working-set method from
+    the last solution's active set gives Clarabel's answer on the same data."""
+    spec = brachistochrone().freeze()
+    loop = _Loop(spec, Grid.uniform(11), sr.Options(max_iterations=4, qp_hot_start=False),
+                 spec.merged_parameters(None), None)
+    loop.run()
+    sub = loop.sub
+    sub.solve({})  # the last subproblem, by Clarabel
+    # a new objective gradient and a slightly smaller box (trust region and bounds)
+    cz = np.array(sub.P["c_z"].value)
+    lo, hi = np.array(sub.P["u_lo"].value), np.array(sub.P["u_hi"].value)
+    sub.set_parameters({"c_z": 1.001 * cz, "u_hi": hi - 1e-4 * (hi - lo)})
+    hot = sub.solve({}, hot_start=True)
+    assert hot.method == "active-set"
+    obj_hot = sub._last["raw"].obj_val  # the QP objective (without CVXPY's constant)
+    sub.reset()
+    assert sub.solve({}, hot_start=True).method == "clarabel"  # nothing to start from
+    full = sub.solve({})
+    obj_full = sub._last["raw"].obj_val
+    # the same optimal value; the point agrees to the accuracy of Clarabel's interior
+    # point on this degenerate QP (its L1 penalties make faces of optima)
+    assert abs(obj_hot - obj_full) <= 1e-7 * max(1.0, abs(obj_full))
+    assert obj_hot <= obj_full + 1e-9 * max(1.0, abs(obj_full))
+    np.testing.assert_allclose(hot.X, full.X, atol=1e-4)
+    np.testing.assert_allclose(hot.U, full.U, atol=1e-4)
+    np.testing.assert_allclose(hot.tf, full.tf, rtol=1e-5)
+
+
+def test_a_solve_does_not_depend_on_the_solves_before_it():
+    """The compiled subproblem is shared by solves of the same structure; the hot start
+    must not carry one solve's active set into the next."""
+    m = brachistochrone()
+    first = sr.solve(m, nodes=11)
+    sr.solve(m, nodes=11, parameters={"g": 3.71})  # another solve in between
+    again = sr.solve(m, nodes=11)
+    assert [r.penalized_cost for r in first.history] == [r.penalized_cost for r in again.history]
+    for name in ("x", "y", "v", "theta"):
+        np.testing.assert_array_equal(first[name], again[name])
