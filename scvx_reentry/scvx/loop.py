@@ -113,6 +113,9 @@ def _buffers(res) -> np.ndarray:
     return np.concatenate([res.s.ravel(), res.s_int.ravel()])
 
 
+PINNED_ITERATIONS = 5  # accepted steps at radius_min before a trust-region reset
+
+
 class _Loop:
     def __init__(self, spec: ProblemSpec, grid: Grid, opts: Options, params: dict, guess):
         self.spec, self.grid, self.opts, self.params = spec, grid, opts, params
@@ -131,9 +134,12 @@ class _Loop:
         # (weight, sum of virtual controls and buffers) at the last infeasible stationary
         # point; (penalized cost, measure) of the current infeasible stretch (stall test)
         self.infeasible_measure: tuple[float, float] | None = None
+        self.resets = 0  # trust-region resets so far
+        self.pinned = 0  # accepted steps in a row at radius_min
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, d, opts.hessian_initial)
+        self.bfgs_shape = (K, d)
         self.zero_chol = np.zeros((K, d, d))
         self.t_start = time.perf_counter()
 
@@ -341,6 +347,23 @@ class _Loop:
                         radius = max(new_radius if accepted else radius,
                                      opts.radius_initial * 1e-2)
                         continue
+                # a trust region pinned at radius_min by steps that pass the ratio test
+                # but hardly improve, or about to fall below it after a rejection: the
+                # model is poor only locally; start again at radius_initial (a bounded
+                # number of times) instead of crawling or stopping
+                self.pinned = self.pinned + 1 if (
+                    accepted and new_radius <= opts.radius_min * (1.0 + 1e-12)) else 0
+                if (not bad and self.resets < opts.radius_resets
+                        and (self.pinned >= PINNED_ITERATIONS
+                             or (not accepted and new_radius < opts.radius_min))):
+                    self.resets += 1
+                    self.pinned = 0
+                    self._say(f"      trust region reset {self.resets} of "
+                              f"{opts.radius_resets}: radius {new_radius:.1e} -> "
+                              f"{opts.radius_initial:.1e}")
+                    new_radius = opts.radius_initial
+                    # the curvature model is part of what failed: start it again too
+                    self.bfgs = BlockBFGS(*self.bfgs_shape, opts.hessian_initial)
                 if accepted:
                     self.ref, lin, J_ref = cand, lin_c, J_c
                     ref_res = res

@@ -27,9 +27,14 @@ class Options:
     max_iterations : int
         SCvx iterations (accepted or rejected) before MAX_ITERATIONS.
     radius_initial, radius_min, radius_max : float
-        Trust-region radius ``r``: start, floor (below it the solve STALLS) and cap.
-        ``radius_min`` must exceed ``tol_step`` so that a converged step lies strictly
-        inside the trust region.
+        Trust-region radius ``r``: start, floor and cap. ``radius_min`` must exceed
+        ``tol_step`` so that a converged step lies strictly inside the trust region.
+    radius_resets : int
+        Times the radius may start again at ``radius_initial`` when a rejection would
+        take it below ``radius_min``, or when 5 accepted steps in a row stay at
+        ``radius_min`` without passing the stopping test (a model poor only around the
+        iterate, not a stationary point); after that, the solve STALLS below
+        ``radius_min``. 0 disables the resets.
     state_radius_factor : float
         The states' trust radius is this factor times the controls' (and t_f's): a small
         change of the controls moves the states of a long trajectory by much more, so a
@@ -118,6 +123,7 @@ class Options:
     radius_initial: float = 1.0
     radius_min: float = 1e-6
     radius_max: float = 10.0
+    radius_resets: int = 3
     state_radius_factor: float = 10.0
     rho0: float = 0.0
     rho1: float = 0.25
@@ -161,6 +167,9 @@ class Options:
         need(isinstance(self.backtracking, int) and not isinstance(self.backtracking, bool)
              and self.backtracking >= 0, "backtracking", "must be an integer >= 0",
              "e.g. 2, or 0 to disable")
+        need(isinstance(self.radius_resets, int) and not isinstance(self.radius_resets, bool)
+             and self.radius_resets >= 0, "radius_resets", "must be an integer >= 0",
+             "e.g. 3, or 0 to disable")
         need(isinstance(self.stall_decrease, (int, float)) and 0 < self.stall_decrease < 1,
              "stall_decrease", "must be a number in (0, 1)", "e.g. 0.02")
         for f in ("max_iterations", "substeps", "max_subproblem_retries", "stall_iterations"):

@@ -154,3 +154,32 @@ def test_solve_rejects_unknown_option_before_solving():
         sr.solve(m, nodes=5, tolerance=1e-3)
     with pytest.raises(OptionsError, match="tol_step"):
         sr.solve(m, nodes=5, tol_step=-1.0)
+
+
+def test_trust_region_resets_before_a_stall():
+    """The stalling brachistochrone of docs/troubleshooting.md section 6: with the resets
+    off it stalls at the first fall below radius_min; with two resets the radius starts
+    again at radius_initial twice (the iteration after each fall) before the stall."""
+    from problems.brachistochrone import brachistochrone
+
+    m = brachistochrone()
+    stall = dict(quasi_newton=False, second_order_correction=0, backtracking=0,
+                 radius_min=1e-4, tol_step=2e-5, parameters={"g": 1.62})
+    none = sr.solve(m, nodes=51, radius_resets=0, **stall)
+    two = sr.solve(m, nodes=51, radius_resets=2, **stall)
+    assert none.status is sr.Status.STALLED and two.status is sr.Status.STALLED
+
+    def restarts(sol):
+        h = sol.history
+        return [i for i in range(1, len(h)) if h[i].radius == 1.0 and h[i - 1].radius < 1e-3]
+
+    assert restarts(none) == []
+    assert len(restarts(two)) == 2
+    assert two.iterations > none.iterations
+
+
+def test_radius_resets_must_be_a_nonnegative_integer():
+    with pytest.raises(OptionsError, match="radius_resets"):
+        Options(radius_resets=-1)
+    with pytest.raises(OptionsError, match="radius_resets"):
+        Options(radius_resets=1.5)
