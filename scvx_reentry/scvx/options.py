@@ -143,7 +143,7 @@ class Options:
     second_order_correction: int = 4
     qp_hot_start: bool = True
     backtracking: int = 2
-    stall_iterations: int = 20
+    stall_iterations: int = 15
     stall_decrease: float = 0.02
     path_points_per_interval: int | None = None
     quasi_newton: bool = True
