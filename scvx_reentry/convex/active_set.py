@@ -126,10 +126,15 @@ class ActiveSetQP:
         so ``previous`` must not solve again) when the patterns agree.
     """
 
-    TOL = 1e-7  # relative tolerance of the inequalities
-    TOL_EQ = 1e-8  # of the equality rows: Clarabel's tol_feas (an active set that
-    # over-determines the new point gives a least-squares answer: refused here)
-    TOL_DUAL = 1e-7  # relative tolerance of the multipliers' sign
+    # tolerances relative to 1 + max|b| (about 200 for the seed subproblems), as
+    # Clarabel's tol_feas = 1e-8 is: with 1e-7 a hot-started subproblem could return a
+    # point 2e-5 outside a linearized path constraint with a zero buffer, whose violation
+    # the ratio test then saw but the model did not, and the wing-body cases at N = 200
+    # crawled at radius_min until STALLED
+    TOL = 1e-8  # of the inequalities
+    TOL_EQ = 1e-8  # of the equality rows (an active set that over-determines the new
+    # point gives a least-squares answer: refused here)
+    TOL_DUAL = 1e-8  # of the multipliers' sign, relative to 1 + max|y|
     REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
     MAX_CHANGES = 10  # working-set changes per solve before giving up
     MAX_MOVES = 60  # give up at once when more inequalities must enter or leave
