@@ -104,8 +104,12 @@ def main():
               f"{1e3 * np.median([r.t_discretize for r in h]):.1f} ms, CVXPY "
               f"{1e3 * np.median([r.t_cvxpy for r in h]):.1f} ms, working-set QP solves "
               f"{1e3 * np.median([r.t_active_set for r in h]):.1f} ms")
+        # an iteration whose QPs were all solved by the working set has no Clarabel time
+        with np.errstate(divide="ignore"):
+            per_it = (whole - clarabel) / clarabel
         print(f"  N={N}: time outside Clarabel / Clarabel's own time: median "
-              f"{100 * np.median((whole - clarabel) / clarabel):.0f} %, whole solve "
+              f"{100 * np.median(per_it):.0f} % ({int(np.sum(clarabel == 0))} iterations "
+              f"without a Clarabel call), whole solve "
               f"{100 * (whole.sum() - clarabel.sum()) / clarabel.sum():.0f} % "
               f"(counting the working-set solves as QP time: "
               f"{100 * (whole.sum() - qp.sum()) / qp.sum():.0f} %)")

@@ -39,11 +39,27 @@ def solve_case(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS):
     return solve(model, nodes=tau, guess=guess, options=options), veh
 
 
+def _source_hash() -> str:
+    """SHA-256 of the Python sources of scvx_reentry and of problems/rizvi2012."""
+    import hashlib
+    from pathlib import Path
+
+    import scvx_reentry
+
+    h = hashlib.sha256()
+    for root in (Path(scvx_reentry.__file__).parent, Path(__file__).parent):
+        for f in sorted(root.rglob("*.py")):
+            h.update(f.relative_to(root).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
 def case_inputs(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS) -> str:
     """Hash of everything that determines a case's solution: the model (fingerprint and
-    parameter values), the grid, the guess, the options and the package version. Two runs
-    with the same hash give the same result, so ``scvx-reentry reproduce`` can skip a case
-    it has already solved."""
+    parameter values), the grid, the guess, the options, the package version and the source
+    of the library and of this study (a changed solver with the same version number must
+    not reuse old results). Two runs with the same hash give the same result, so
+    ``scvx-reentry reproduce`` can skip a case it has already solved."""
     import hashlib
     import json
     from dataclasses import asdict
@@ -61,7 +77,7 @@ def case_inputs(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS) 
                 drag=case.drag, nodes=nodes, clustering=GRID_CLUSTERING,
                 fingerprint=spec.fingerprint(), parameters=dict(spec.parameters),
                 vehicle_data=repr(veh), guess=guess_hash.hexdigest(), options=_options_dict(options),
-                version=__version__)
+                version=__version__, source=_source_hash())
     text = json.dumps(desc, sort_keys=True, default=repr)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

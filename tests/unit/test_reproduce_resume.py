@@ -76,3 +76,14 @@ def test_parallel_run_writes_every_case_in_order(calls, tmp_path):
     names = [r["case"] for r in json.loads((tmp_path / "results.json").read_text())]
     assert names == [c.name for c in study.CASES]
     assert all((tmp_path / f"{name}.npz").exists() for name in names)
+
+
+def test_a_change_of_the_library_source_changes_the_case_inputs(monkeypatch):
+    """A solver changed under the same version number must not reuse old results."""
+    from problems.rizvi2012 import study
+    from problems.rizvi2012.cases import CASES
+
+    before = study.case_inputs(CASES[0])
+    assert study.case_inputs(CASES[0]) == before  # deterministic
+    monkeypatch.setattr(study, "_source_hash", lambda: "edited")
+    assert study.case_inputs(CASES[0]) != before
