@@ -68,7 +68,8 @@ class SubproblemResult:
     # solve) and the working-set attempt (KKT factorizations and solves)
     wall_time: float = 0.0  # whole cvxpy solve call (s)
     iterations: int = 0
-    method: str = "clarabel"  # or "active-set" (a correction re-solved on the active set)
+    method: str = "clarabel"  # or "active-set" (solved by the working-set method: a
+    # second-order correction or a hot-started subproblem)
     active_set_time: float = 0.0  # part of solve_time in the working-set attempt (s)
 
 
