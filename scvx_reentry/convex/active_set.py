@@ -62,7 +62,7 @@ class _Structure:
     CSC positions to them.
     """
 
-    def __init__(self, P, A, reg: float):
+    def __init__(self, P, A):
         rows_A, n = A.shape
         self.key = (A.shape, P.indptr.copy(), P.indices.copy(), A.indptr.copy(),
                     A.indices.copy())
@@ -150,7 +150,7 @@ class ActiveSetQP:
         self.A = A
         st = previous._st if previous is not None else None
         if st is None or not st.matches(P, A):
-            st = _Structure(P, A, self.REG)
+            st = _Structure(P, A)
         self._st = st
         # the upper triangle's entries in the COO order of the pattern (see _Structure)
         self._Pdiag = np.zeros(n)
@@ -162,9 +162,8 @@ class ActiveSetQP:
                                      np.full(rows_A, -self.REG)])
         self.Ku = sp.csc_matrix((np.empty(st.order.size), st.indices, st.indptr),
                                 shape=st.shape)
-        reuse = previous is not None and previous._st is st and previous.lu is not None
-        self.lu = previous.lu if reuse else None  # same pattern: its ordering serves
-        self._fresh = not reuse
+        # same pattern: the earlier factorization's ordering serves (None: a new one)
+        self.lu = previous.lu if previous is not None and previous._st is st else None
         self._set_working(self.ineq[s[zero:zero + nonneg] < z[zero:zero + nonneg]])
 
     def _quadratic(self, x: np.ndarray) -> float:
@@ -194,11 +193,10 @@ class ActiveSetQP:
         self._diag = np.concatenate([self._Pdiag_reg, d22])
         self.reg = np.concatenate([np.full(n, self.REG), np.where(on, -self.REG, 0.0)])
         try:
-            self.lu = _factorize(self.Ku, None if self._fresh else self.lu)
+            self.lu = _factorize(self.Ku, self.lu)
         except Exception:
             self.lu = None  # a failed refactorization is not reused
             raise
-        self._fresh = False
 
     @classmethod
     def build(cls, P, q, A, b, zero: int, nonneg: int, s, z,

@@ -440,52 +440,60 @@ class Subproblem:
                 self._c_map = False
         return self._c_map or None
 
+    def _start_dims(self, data, raw):
+        """Cone dimensions of ``data`` when the working-set method can start from the
+        solution ``raw`` on it (zero and nonnegative cones only, a solved ``raw``), else
+        None."""
+        from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
+
+        dims = data[ConicSolver.DIMS]
+        if dims.soc or dims.psd or dims.exp or getattr(dims, "p3d", None):
+            return None
+        if raw.x is None or raw.s is None or raw.z is None or str(raw.status) != "Solved":
+            return None
+        return dims
+
+    def _working_set(self, data, b, dims, raw) -> ActiveSetQP | None:
+        """The working-set solver of the QP ``data`` with constraint vector ``b``, started
+        at the active set of ``raw`` (None: a vertex or a singular KKT matrix); it keeps
+        the factorization of the last one built when the patterns agree."""
+        act = ActiveSetQP.build(data["P"], data["c"], data["A"], b, dims.zero, dims.nonneg,
+                                np.asarray(raw.s), np.asarray(raw.z), self._active_prev)
+        if act is not None:
+            self._active_prev = act  # its ordering serves the next QPs
+        return act
+
     def _hot_start(self, data):
         """The QP of ``data`` solved by the working-set method from the active set of the
         last solution, or None (then ``self._active`` is cleared). On success the solver
         becomes ``self._active``, its working set the new solution's active set."""
-        from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
-
         raw_prev = self._last["raw"]
         self._active = None
-        dims = data[ConicSolver.DIMS]
-        if dims.soc or dims.psd or dims.exp or getattr(dims, "p3d", None):
-            return None
-        if raw_prev.s is None or raw_prev.z is None or str(raw_prev.status) != "Solved":
+        dims = self._start_dims(data, raw_prev)
+        if dims is None:
             return None
         b = np.array(data["b"], float)
-        act = ActiveSetQP.build(data["P"], data["c"], data["A"], b, dims.zero, dims.nonneg,
-                                np.asarray(raw_prev.s), np.asarray(raw_prev.z),
-                                self._active_prev)
+        act = self._working_set(data, b, dims, raw_prev)
         if act is None:
             return None
-        self._active_prev = act
         raw = act.solve(b)
         if raw is not None:
             self._active = act
         return raw
 
     def _active_set_solve(self):
-        """Clarabel-like solution on the active set of the last Clarabel solution for the
-        current ``c``, or None (other cones, no usable map of ``c``, or infeasible)."""
-        from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
-
+        """Clarabel-like solution from the active set of the last solution for the current
+        ``c``, or None (other cones, no usable map of ``c``, or no KKT point found)."""
         last = self._last
         data, raw = last["data"], last["raw"]
-        dims = data[ConicSolver.DIMS]
-        if dims.soc or dims.psd or dims.exp or getattr(dims, "p3d", None):
-            return None
-        if raw.x is None or raw.z is None or str(raw.status) != "Solved":
+        dims = self._start_dims(data, raw)
+        if dims is None:
             return None
         cmap = self._c_to_b()
         if cmap is None:
             return None
-        if self._active is None:  # factorized once per Clarabel solution
-            self._active = ActiveSetQP.build(data["P"], data["c"], data["A"], last["b"],
-                                             dims.zero, dims.nonneg, np.asarray(raw.s),
-                                             np.asarray(raw.z), self._active_prev) or False
-            if self._active:
-                self._active_prev = self._active  # its ordering serves the next QPs
+        if self._active is None:  # built once per solution
+            self._active = self._working_set(data, last["b"], dims, raw) or False
         if self._active is False:
             return None
         rows, signs = cmap

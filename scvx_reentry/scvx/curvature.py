@@ -47,6 +47,10 @@ class BlockBFGS:
         self.B = np.broadcast_to(b0 * np.eye(d), (K, d, d)).copy()
         self.b0 = b0
 
+    def reset(self) -> None:
+        """Every block back to ``b0 * I``."""
+        self.B[...] = self.b0 * np.eye(self.B.shape[1])
+
     def update(self, s: np.ndarray, y: np.ndarray) -> None:
         """Damped BFGS update of every block with steps ``s`` and gradient changes ``y``
         (both ``(K, d)``); blocks with a negligible step are left unchanged."""

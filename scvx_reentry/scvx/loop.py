@@ -139,7 +139,6 @@ class _Loop:
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, d, opts.hessian_initial)
-        self.bfgs_shape = (K, d)
         self.zero_chol = np.zeros((K, d, d))
         self.t_start = time.perf_counter()
 
@@ -363,7 +362,7 @@ class _Loop:
                               f"{opts.radius_initial:.1e}")
                     new_radius = opts.radius_initial
                     # the curvature model is part of what failed: start it again too
-                    self.bfgs = BlockBFGS(*self.bfgs_shape, opts.hessian_initial)
+                    self.bfgs.reset()
                 if accepted:
                     self.ref, lin, J_ref = cand, lin_c, J_c
                     ref_res = res
