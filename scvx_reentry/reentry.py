@@ -88,7 +88,7 @@ def add_point_mass_3dof(model: Model, vehicle: Vehicle, *, entry: EntryCondition
         return point_mass_3dof(s.r, s.theta, s.phi, s.V, s.gamma, s.psi, c.alpha, c.sigma,
                                vehicle=vehicle, atmosphere=atmosphere, gravity=gravity)
 
-    def jacobian(s, c, p):  # analytic: a third of the time of complex-stepping dynamics
+    def jacobian(s, c, p):  # analytic: 0.19 ms against 0.23 ms for the complex step
         return point_mass_3dof_jacobian(s.r, s.theta, s.phi, s.V, s.gamma, s.psi, c.alpha,
                                         c.sigma, vehicle=vehicle, atmosphere=atmosphere,
                                         gravity=gravity)

@@ -176,8 +176,9 @@ def point_mass_3dof_jacobian(
     The derivatives of eqs. 6-11 by the chain rule, with the scalar model functions
     ``rho(h(r))``, ``g(r)``, ``C_L(alpha)`` and ``C_D(alpha)`` differentiated by one complex
     step each, so any complex-step-safe atmosphere, gravity or aerodynamic model works. Exact
-    to rounding; about a third of the time of the complex-step Jacobian of the whole
-    right-hand side (which evaluates it in 8 perturbed directions at once).
+    to rounding; with the right-hand side itself, 0.19 ms against 0.23 ms for the
+    complex-step Jacobian of the whole right-hand side (8 perturbed directions at once) at
+    99 points (benchmarks/bench_engine.py).
 
     Parameters
     ----------

@@ -40,12 +40,12 @@ class IterationRecord:
         Clarabel status as mapped.
     t_discretize, t_solver, t_cvxpy : float
         Seconds in linearization/discretization, in the QP solvers (the Clarabel calls, and
-        the working-set attempts of corrections, convex/active_set.py), and in CVXPY around
-        them (parameter canonicalization, recovery of the variables).
+        the working-set attempts of hot starts and corrections, convex/active_set.py), and
+        in CVXPY around them (parameter canonicalization, recovery of the variables).
     solver_iterations : int
         Iterations of the QP solve that gave the candidate: Clarabel's interior-point
-        iterations, or the working-set changes (0-4) of a correction solved from the last
-        active set.
+        iterations, or the working-set changes (0 to ``ActiveSetQP.MAX_CHANGES``) of a
+        subproblem or correction solved from the last active set.
     corrected : bool
         Whether the candidate came from the second-order-corrected subproblem.
     step_length : float
@@ -58,9 +58,9 @@ class IterationRecord:
         Wall time of the whole iteration (s); what is not in the three parts above is the
         loop's own work (parameter values, curvature update, ratio test).
     solves : int
-        Clarabel solves of this iteration: 1, plus the second-order corrections that could
-        not be re-solved on the active set of the previous solution
-        (``convex/active_set.py``).
+        Clarabel solves of this iteration: the subproblem and the second-order corrections
+        that the working-set method (``convex/active_set.py``) did not solve from the
+        previous solution's active set (0 when it solved them all).
     """
 
     iteration: int
