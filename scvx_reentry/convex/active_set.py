@@ -126,14 +126,15 @@ class ActiveSetQP:
         so ``previous`` must not solve again) when the patterns agree.
     """
 
-    # tolerances relative to 1 + max|b| (about 200 for the seed subproblems), as
-    # Clarabel's tol_feas = 1e-8 is: with 1e-7 a hot-started subproblem could return a
-    # point 2e-5 outside a linearized path constraint with a zero buffer, whose violation
-    # the ratio test then saw but the model did not, and the wing-body cases at N = 200
-    # crawled at radius_min until STALLED
-    TOL = 1e-8  # of the inequalities
-    TOL_EQ = 1e-8  # of the equality rows (an active set that over-determines the new
-    # point gives a least-squares answer: refused here)
+    # An inactive inequality counts as violated below -TOL * (1 + |b_i|), its own
+    # right-hand side: with 1e-8 * (1 + max|b|) (max|b| about 200 for the seed
+    # subproblems) a hot-started subproblem returned points 1.3e-6 outside a linearized
+    # path constraint with a zero buffer; the ratio test then predicted a decrease the
+    # nonlinear problem never gave, and a wing-body solve crawled at radius_min to
+    # MAX_ITERATIONS (docs/robustness.md; with 1e-7 the N = 200 cases ended STALLED)
+    TOL = 1e-8  # of the inequalities, relative to 1 + |b_i|
+    TOL_EQ = 1e-8  # of the equality rows, relative to 1 + max|b| (an active set that
+    # over-determines the new point gives a least-squares answer: refused here)
     TOL_DUAL = 1e-8  # of the multipliers' sign, relative to 1 + max|y|
     REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
     MAX_CHANGES = 10  # working-set changes per solve before giving up
@@ -238,7 +239,8 @@ class ActiveSetQP:
             if np.max(np.abs(slack[self.E]), initial=0.0) > self.TOL_EQ * scale_b:
                 self.refusal = f"equality rows not met after {change} changes"
                 return None  # no point meets these rows: over-determined working set
-            violated = self.inactive[slack[self.inactive] < -self.TOL * scale_b]
+            violated = self.inactive[slack[self.inactive]
+                                     < -self.TOL * (1.0 + np.abs(b[self.inactive]))]
             ya = y[self.zero:]  # multipliers of the active inequalities
             tol_d = self.TOL_DUAL * (1.0 + np.max(np.abs(y), initial=0.0))
             negative = ya < -tol_d

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["penalty", "penalty_expression"]
+__all__ = ["penalty", "penalty_expression", "nonlinear_cost", "linear_cost", "model_residuals"]
 
 
 def penalty(w_virtual: float, w_buffer: float, virtual: np.ndarray, buffers: np.ndarray) -> float:
@@ -56,3 +56,33 @@ def linear_cost(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray
     model = (lin_ref.cost + float(np.sum(lin_ref.cost_grad_z * z_scale * dz_hat))
              + lin_ref.cost_grad_tf * tf_scale * dtf_hat)
     return model + quadratic + penalty(w_virtual, w_buffer, nu, s)
+
+
+def model_residuals(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray,
+                    tf_scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Virtual controls ``(K, n)`` and buffers (flat) that the linear model needs at the
+    point ``z_ref + dz``: the residual of the linearized dynamics and the positive part of
+    the linearized path constraints, in scaled units.
+
+    Computed from the changes ``dz_hat (N, n+m)``, ``dtf_hat`` (scaled) rather than read
+    from the QP solution: a QP solver meets the rows of its absolute-variable form only
+    to a tolerance relative to their right-hand sides (~1e-6 here), and a buffer it leaves
+    at zero on a row violated by that much makes the ratio test predict a decrease the
+    nonlinear problem never delivers (a solve then crawls at the smallest radius).
+    """
+    disc = lin_ref.disc
+    K, n = disc.defect.shape
+    dz = dz_hat * z_scale  # physical
+    dtf = dtf_hat * tf_scale
+    dx, du = dz[:, :n], dz[:, n:]
+    lin_next = (np.einsum("kij,kj->ki", disc.A, dx[:-1]) + np.einsum("kij,kj->ki", disc.Bm, du[:-1])
+                + np.einsum("kij,kj->ki", disc.Bp, du[1:]) + disc.S * dtf)
+    nu = (dx[1:] - lin_next - disc.defect) / z_scale[:n]
+    parts = []
+    if lin_ref.G is not None and lin_ref.g.size:
+        parts.append(np.maximum(lin_ref.g + np.einsum("qkj,kj->qk", lin_ref.G, dz), 0.0).ravel())
+    if lin_ref.G_int is not None and lin_ref.g_int.size:
+        dw = np.hstack([dz[:-1], dz[1:, n:], np.full((K, 1), dtf)])
+        parts.append(np.maximum(lin_ref.g_int + np.einsum("qkpj,kj->qkp", lin_ref.G_int, dw),
+                                0.0).ravel())
+    return nu, (np.concatenate(parts) if parts else np.zeros(0))

@@ -33,7 +33,7 @@ from numpy.linalg import LinAlgError
 
 from ..convex.data import (iteration_values, scaled_bounds, scaled_dynamics, scaled_reference,
                            static_values)
-from ..convex.penalties import linear_cost, nonlinear_cost
+from ..convex.penalties import linear_cost, model_residuals, nonlinear_cost
 from ..convex.subproblem import SubproblemResult, SubproblemStatus, get_subproblem
 from ..errors import ModelTypeError, OptionsError
 from ..model.builder import Model
@@ -201,7 +201,8 @@ class _Loop:
                 last = res
                 cand, lin_c, bad, J_c, dZ, dtf, step, t_disc = self._candidate(res)
                 Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
-                L = linear_cost(lin, dZ, dtf, sc.z_scale, sc.tf_scale, res.nu, _buffers(res),
+                nu_m, s_m = model_residuals(lin, dZ, dtf, sc.z_scale, sc.tf_scale)
+                L = linear_cost(lin, dZ, dtf, sc.z_scale, sc.tf_scale, nu_m, s_m,
                                 self.w_virtual, self.w_buffer,
                                 quadratic=0.5 * float(np.sum(Cs ** 2)))
                 rho = -np.inf if bad else ratio(J_ref - J_c, J_ref - L, J_ref)

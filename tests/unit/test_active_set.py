@@ -156,3 +156,25 @@ def test_a_solve_does_not_depend_on_the_solves_before_it():
     assert [r.penalized_cost for r in first.history] == [r.penalized_cost for r in again.history]
     for name in ("x", "y", "v", "theta"):
         np.testing.assert_array_equal(first[name], again[name])
+
+
+def test_each_inequality_is_met_to_its_own_scale():
+    """A row with a small right-hand side is met to ~1e-8 of its own size, not of the
+    largest |b| of the QP: with a tolerance relative to max|b| (~500 here) the working set
+    returned x_0 = 1 on a row x_0 <= 1 - 2e-6 (a linearized path constraint left violated
+    by that much, with a zero buffer, made the SCvx ratio test crawl)."""
+    P = sp.eye(2, format="csc")
+    q = np.array([-1.0, 0.0])  # unconstrained minimum x = (1, 0)
+    A = sp.csc_matrix(np.array([[1.0, 0.0], [0.0, 1.0]]))
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    cones = [clarabel.NonnegativeConeT(2)]
+    b_loose = np.array([2.0, 500.0])  # neither row active at (1, 0)
+    sol = clarabel.DefaultSolver(P, q, A, b_loose, cones, settings).solve()
+    act = ActiveSetQP(P, q, A, b_loose, 0, 2, np.array(sol.s), np.array(sol.z))
+    assert act.active.size == 0
+    b = np.array([1.0 - 2e-6, 500.0])
+    moved = act.solve(b)
+    assert moved is not None, act.refusal
+    assert np.all(A @ moved.x <= b + 1e-12)
+    np.testing.assert_allclose(moved.x, [1.0 - 2e-6, 0.0], atol=1e-12)

@@ -125,3 +125,37 @@ def test_cached_solve_equals_fresh_solve_with_new_bounds():
     np.testing.assert_allclose(cached.X, fresh.X, rtol=1e-8, atol=1e-8)
     np.testing.assert_allclose(cached.U, fresh.U, rtol=1e-8, atol=1e-8)
     assert cached.tf == pytest.approx(fresh.tf, rel=1e-10)
+
+
+def test_model_residuals_are_the_subproblem_virtual_controls_and_buffers():
+    """penalties.model_residuals evaluates the linear model at a subproblem solution: its
+    virtual controls and buffers (nodes and interval interiors) equal those of an accurate
+    QP solve (Clarabel), in the same scaled units."""
+    from scvx_reentry import physics, reentry
+    from scvx_reentry.convex.data import (iteration_values, scaled_bounds, scaled_reference,
+                                          static_values)
+    from scvx_reentry.convex.penalties import model_residuals
+    from scvx_reentry.scvx.loop import _Loop, _buffers
+    from scvx_reentry.transcription import Grid
+
+    veh = physics.WING_BODY
+    # a heat limit the guess breaks by far, and a small trust region: buffers in play
+    spec = reentry.reentry_model(veh, heat_rate_limit=0.5e6).freeze()
+    opts = sr.Options(qp_hot_start=False)
+    loop = _Loop(spec, Grid.uniform(15), opts, spec.merged_parameters(None),
+                 reentry.constant_control_guess(veh))
+    sub, _ = get_subproblem(spec, 15, "inf", len(loop.interior), False)
+    sub.set_parameters(static_values(sub, spec, loop.sc))
+    lin = loop._linearize(loop.ref)
+    sub.set_parameters(iteration_values(sub, loop.sc, loop.ref, lin, 0.05, 30.0, 30.0, 0.0,
+                                        opts.state_radius_factor, loop._chol(),
+                                        scaled_bounds(spec, loop.sc)))
+    res = sub.solve({})
+    assert res.method == "clarabel" and res.status.name == "SOLVED"
+    Xh, Uh, tfh = scaled_reference(loop.sc, loop.ref)
+    dZ = np.hstack([res.X - Xh, res.U - Uh])
+    nu, s = model_residuals(lin, dZ, res.tf - tfh, loop.sc.z_scale, loop.sc.tf_scale)
+    buffers = _buffers(res)
+    assert np.max(np.abs(res.nu)) > 1e-3 and np.max(buffers) > 1e-3  # both in play
+    np.testing.assert_allclose(nu, res.nu, atol=1e-9)
+    np.testing.assert_allclose(np.sort(s), np.sort(buffers), atol=1e-9)
