@@ -31,7 +31,8 @@ _MEANING = {
     Status.CONVERGED: "stopping test passed: small step, virtual controls and buffers at zero, "
                       "nonlinear defects below tolerance",
     Status.INFEASIBLE: "the iterates became stationary but virtual controls or buffers did not "
-                       "vanish: the constraints cannot all be met (see the report)",
+                       "vanish: the constraints cannot all be met, or not near these iterates "
+                       "(a local verdict: see the report; try another guess or a continuation)",
     Status.MAX_ITERATIONS: "iteration limit reached before the stopping test passed",
     Status.SUBPROBLEM_FAILED: "Clarabel failed on the convex subproblem repeatedly, even with "
                               "smaller trust regions",
