@@ -11,13 +11,26 @@ step ``s_k`` and the change ``y_k`` of the gradient of the Lagrangian
 with ``lambda_k`` the subproblem's multipliers of the dynamics. The subproblem adds
 ``1/2 sum_k s_k' B_k s_k`` to its cost (a convex quadratic model), the ratio test predicts
 with it. Partitioned updates of this kind are those of multiple-shooting SQP codes.
+
+Every block starts (and restarts, after a trust-region reset) from
+
+    B_k(0) = b0 I + beta D' D,    D s_k = du_{k+1} - du_k,
+
+(:func:`initial_block`): ``beta`` (``Options.control_smoothing``) is curvature against
+steps whose control change differs between the interval's two nodes. With the
+near-linear model of the first iterations (``b0`` small) the subproblem is almost an LP
+whose controls jump between their bounds from node to node; some of those pulses
+survived as local optima (the wing-body at 1 MW/m^2 converged 0.9-6 % short of the best
+crossrange from 8 of 20 guesses, docs/robustness.md). The term is a quadratic in the
+step, zero at a zero step: it changes the path, not the fixed points (the stopping test
+and the converged solution are those of the unsmoothed problem).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["BlockBFGS", "interval_blocks", "cost_gradient_blocks"]
+__all__ = ["BlockBFGS", "initial_block", "interval_blocks", "cost_gradient_blocks"]
 
 
 def interval_blocks(dZ: np.ndarray, dtf: float, n: int) -> np.ndarray:
@@ -40,16 +53,26 @@ def cost_gradient_blocks(grad_z: np.ndarray, grad_tf: float, n: int) -> np.ndarr
     return np.hstack([grad_z[:-1, :n], gu[:-1], gu[1:], np.full((K, 1), grad_tf / K)])
 
 
-class BlockBFGS:
-    """Damped BFGS blocks ``B (K, d, d)``, starting from ``b0 * I``."""
+def initial_block(n: int, m: int, b0: float, smoothing: float = 0.0) -> np.ndarray:
+    """``(d, d)`` start ``b0 I + smoothing D' D`` of a block ``[x_k, u_k, u_{k+1}, t_f]``
+    (``d = n + 2m + 1``), with ``D w = u_{k+1} - u_k``; positive definite for ``b0 > 0``."""
+    d = n + 2 * m + 1
+    D = np.zeros((m, d))
+    D[:, n:n + m] = -np.eye(m)
+    D[:, n + m:n + 2 * m] = np.eye(m)
+    return b0 * np.eye(d) + smoothing * D.T @ D
 
-    def __init__(self, K: int, d: int, b0: float):
-        self.B = np.broadcast_to(b0 * np.eye(d), (K, d, d)).copy()
-        self.b0 = b0
+
+class BlockBFGS:
+    """Damped BFGS blocks ``B (K, d, d)``, each starting from the matrix ``B0 (d, d)``."""
+
+    def __init__(self, K: int, B0: np.ndarray):
+        self.B0 = np.array(B0, float)
+        self.B = np.broadcast_to(self.B0, (K,) + self.B0.shape).copy()
 
     def reset(self) -> None:
-        """Every block back to ``b0 * I``."""
-        self.B[...] = self.b0 * np.eye(self.B.shape[1])
+        """Every block back to ``B0``."""
+        self.B[...] = self.B0
 
     def update(self, s: np.ndarray, y: np.ndarray) -> None:
         """Damped BFGS update of every block with steps ``s`` and gradient changes ``y``
@@ -70,14 +93,13 @@ class BlockBFGS:
 
     def cholesky(self) -> np.ndarray:
         """Lower Cholesky factors ``C (K, d, d)`` with ``B = C C'`` (blocks that lost
-        definiteness to round-off are reset to ``b0 * I``)."""
+        definiteness to round-off are reset to ``B0``)."""
         try:
             return np.linalg.cholesky(self.B)
         except np.linalg.LinAlgError:
-            d = self.B.shape[1]
             for k in range(self.B.shape[0]):
                 try:
                     np.linalg.cholesky(self.B[k])
                 except np.linalg.LinAlgError:
-                    self.B[k] = self.b0 * np.eye(d)
+                    self.B[k] = self.B0
             return np.linalg.cholesky(self.B)

@@ -47,7 +47,7 @@ from ..transcription.grid import Grid
 from ..transcription.linearize import (Linearization, Reference, constraint_sides, evaluate,
                                        linearize)
 from ..transcription.scaling import Scaling
-from .curvature import BlockBFGS, cost_gradient_blocks, interval_blocks
+from .curvature import BlockBFGS, cost_gradient_blocks, initial_block, interval_blocks
 from .diagnostics import feasibility_report, nonfinite_location
 from .options import Options
 from .status import Status
@@ -138,7 +138,8 @@ class _Loop:
         self.pinned = 0  # accepted steps in a row at radius_min
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
-        self.bfgs = BlockBFGS(K, d, opts.hessian_initial)
+        self.bfgs = BlockBFGS(K, initial_block(spec.n, spec.m, opts.hessian_initial,
+                                               opts.control_smoothing))
         self.zero_chol = np.zeros((K, d, d))
         self.t_start = time.perf_counter()
 

@@ -103,7 +103,15 @@ class Options:
         curvature, one damped-BFGS block per interval (scvx/curvature.py), to the
         subproblem and to the ratio test's prediction.
     hessian_initial : float
-        Initial blocks ``B_k = hessian_initial * I`` (scaled units).
+        Initial blocks ``B_k = hessian_initial * I + control_smoothing * D' D`` (scaled
+        units).
+    control_smoothing : float
+        Curvature of the initial quasi-Newton blocks against steps whose control change
+        differs between an interval's two nodes (``D w_k = du_{k+1} - du_k``, scaled
+        units; scvx/curvature.py). It keeps the first, nearly linear subproblems from
+        making the controls jump between their bounds from node to node, pulses that can
+        survive as local optima; it vanishes with the step, so the converged solution is
+        that of the problem without it. 0 disables it.
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     trust_region_norm : {"inf", "2"}
@@ -148,6 +156,7 @@ class Options:
     path_points_per_interval: int | None = None
     quasi_newton: bool = True
     hessian_initial: float = 1e-3
+    control_smoothing: float = 1.0
     substeps: int = 8
     trust_region_norm: str = "inf"
     max_subproblem_retries: int = 5
@@ -198,6 +207,9 @@ class Options:
              and self.rho0 < self.rho1 < self.rho2 <= 1.0 + 1e-12 and self.rho0 >= -1.0,
              "rho0", f"thresholds must increase: rho0 < rho1 < rho2 <= 1 (got {self.rho0}, "
              f"{self.rho1}, {self.rho2})", "e.g. rho0=0, rho1=0.25, rho2=0.7")
+        need(isinstance(self.control_smoothing, (int, float))
+             and math.isfinite(self.control_smoothing) and self.control_smoothing >= 0,
+             "control_smoothing", "must be a finite number >= 0", "e.g. 1.0, or 0 to disable")
         need(isinstance(self.w_proximal, (int, float)) and math.isfinite(self.w_proximal)
              and self.w_proximal >= 0, "w_proximal", "must be a finite number >= 0", "e.g. 0.1")
         need(self.w_max >= max(self.w_virtual, self.w_buffer), "w_max",

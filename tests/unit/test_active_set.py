@@ -51,7 +51,9 @@ def test_a_move_that_violates_an_inactive_constraint_is_refused():
 
 def test_subproblem_correction_equals_a_full_solve():
     spec = brachistochrone().freeze()
-    loop = _Loop(spec, Grid.uniform(11), sr.Options(max_iterations=3),
+    # (without the control smoothing the third subproblem's solution is vertex-like,
+    # which the last check needs)
+    loop = _Loop(spec, Grid.uniform(11), sr.Options(max_iterations=3, control_smoothing=0.0),
                  spec.merged_parameters(None), None)
     loop.run()
     sub = loop.sub

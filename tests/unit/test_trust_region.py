@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 import scvx_reentry as sr
@@ -105,6 +106,8 @@ def test_ratio_round_off_threshold_scales_with_reference_cost():
     (dict(w_buffer=0.0), "w_buffer.*positive finite"),
     (dict(w_virtual=math.inf), "w_virtual.*positive finite"),
     (dict(w_proximal=-1e-3), "w_proximal.*>= 0"),
+    (dict(control_smoothing=-1.0), "control_smoothing.*>= 0"),
+    (dict(control_smoothing=math.nan), "control_smoothing.*>= 0"),
     (dict(radius_min=1e-8), "radius_min.*must exceed tol_step"),
     (dict(radius_min=2e-5, tol_step=2e-5), "radius_min.*must exceed tol_step"),
     (dict(radius_initial=20.0), "radius_initial.*radius_min.*radius_max"),
@@ -183,3 +186,28 @@ def test_radius_resets_must_be_a_nonnegative_integer():
         Options(radius_resets=-1)
     with pytest.raises(OptionsError, match="radius_resets"):
         Options(radius_resets=1.5)
+
+
+def test_initial_curvature_block_smooths_only_control_differences():
+    """B0 = b0 I + beta D'D on a block [x_k, u_k, u_{k+1}, t_f]: a step that changes both
+    nodes' controls alike, or the states or t_f, sees b0 only; a step whose control change
+    differs between the nodes pays beta |du_{k+1} - du_k|^2 more."""
+    from scvx_reentry.scvx.curvature import BlockBFGS, initial_block
+
+    n, m, b0, beta = 3, 2, 1e-3, 1.0
+    B0 = initial_block(n, m, b0, beta)
+    d = n + 2 * m + 1
+    assert B0.shape == (d, d) and np.allclose(B0, B0.T)
+    assert np.all(np.linalg.eigvalsh(B0) >= b0 - 1e-15)
+    even = np.zeros(d)
+    even[:n], even[n:n + m], even[n + m:n + 2 * m], even[-1] = 1.0, [0.5, -2.0], [0.5, -2.0], 3.0
+    assert even @ B0 @ even == pytest.approx(b0 * even @ even)
+    odd = np.zeros(d)
+    odd[n], odd[n + m] = 1.0, -1.0  # u_k up, u_{k+1} down
+    assert odd @ B0 @ odd == pytest.approx(b0 * 2 + beta * 4)
+    np.testing.assert_array_equal(initial_block(n, m, b0, 0.0), b0 * np.eye(d))
+    bfgs = BlockBFGS(4, B0)
+    bfgs.update(np.ones((4, d)), 2 * np.ones((4, d)))
+    assert not np.allclose(bfgs.B[0], B0)
+    bfgs.reset()
+    np.testing.assert_array_equal(bfgs.B, np.broadcast_to(B0, (4, d, d)))
