@@ -5,8 +5,9 @@ Usage::
     python docs/run_examples.py docs/quickstart.md [--out OUT.md] [--check]
 
 Every ```python block of the page is executed in order, in one namespace (as one Python
-session would), from the current folder; the ```text block that directly follows a
-python block is replaced by what that block printed. The page is rewritten in place
+session would), in a fresh temporary folder (files the examples write, such as a saved
+solution or a figure, land there; the repository stays importable); the ```text block
+that directly follows a python block is replaced by what that block printed. The page is rewritten in place
 unless ``--out`` is given. ``--check`` writes nothing and exits 1 when any output would
 change (times in milliseconds change from run to run, so expect those).
 This is how the outputs in docs/quickstart.md and docs/troubleshooting.md are made.
@@ -17,9 +18,13 @@ from __future__ import annotations
 import argparse
 import contextlib
 import io
+import os
 import re
 import sys
+import tempfile
 from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
 
 _BLOCK = re.compile(r"(```python\n.*?```\n)", flags=re.S)
 _OUTPUT = re.compile(r"(\s*)```text\n(.*?)```\n", flags=re.S)
@@ -59,7 +64,15 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, help="write here instead of in place")
     ap.add_argument("--check", action="store_true", help="write nothing; exit 1 on changes")
     args = ap.parse_args(argv)
-    new, changes = run_page(args.page.read_text())
+    text = args.page.read_text()
+    here = os.getcwd()
+    sys.path.insert(0, str(REPO))
+    with tempfile.TemporaryDirectory() as folder:
+        os.chdir(folder)
+        try:
+            new, changes = run_page(text)
+        finally:
+            os.chdir(here)
     for block, old, printed in changes:
         print(f"--- block {block}: was\n{old}+++ now\n{printed}", file=sys.stderr)
     print(f"{args.page}: {len(changes)} output blocks changed", file=sys.stderr)

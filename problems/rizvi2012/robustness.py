@@ -206,16 +206,23 @@ def write_docs(results: dict, out: Path, command: str, seed: int, git_state: str
             got = [r["ipopt_km"] for r in polished if r["ipopt_km"] is not None]
             below = [v for v in got if v / ref - 1 < -5e-3]
             up = len(got) - len(below)
-            text = (f"IPOPT was started from each of the {len(polished)} runs that converged "
-                    "outside 0.5 % (column *IPOPT from it*: the reference NLP, Hermite-Simpson "
-                    "with 99 intervals, a different transcription). ")
+            one = len(polished) == 1
+            text = ("IPOPT was started from "
+                    + ("the run" if one else f"each of the {len(polished)} runs")
+                    + " that converged outside 0.5 % (column *IPOPT from it*: the reference "
+                    "NLP, Hermite-Simpson with 99 intervals, a different transcription). ")
+            span = (f"{below[0]:.1f} km" if len(below) == 1 else
+                    f"{min(below):.1f}-{max(below):.1f} km") if below else ""
             if below:
-                text += (f"From {len(below)} of them it stays more than 0.5 % below the "
-                         f"reference ({min(below):.1f}-{max(below):.1f} km): local optima of "
-                         "the NLP as well. ")
+                text += ((f"From it IPOPT stays more than 0.5 % below the reference ({span}): "
+                          "a local optimum of the NLP as well. ") if one else
+                         (f"From {len(below)} of them it stays more than 0.5 % below the "
+                          f"reference ({span}): local optima of the NLP as well. "))
             if up:
-                text += (f"From {up} it reaches the reference within 0.5 %: near those "
-                         "points the two transcriptions' landscapes differ. ")
+                text += (("From it IPOPT reaches the reference within 0.5 %: near that point "
+                          "the two transcriptions' landscapes differ. ") if one else
+                         (f"From {up} it reaches the reference within 0.5 %: near those "
+                          "points the two transcriptions' landscapes differ. "))
             if len(got) < len(polished):
                 text += f"IPOPT failed from {len(polished) - len(got)}."
             lines += ["", text.strip()]

@@ -1,10 +1,9 @@
 """Parameter continuation (homotopy): a sequence of solves along one static parameter.
 
-A problem with many local optima, such as the wing-body at a 1 MW/m^2 heat limit (its
-late altitude-loss manoeuvres can be placed in many ways, each a local optimum of the
-NLP as well: docs/robustness.md), is often solved more reliably by starting where the
+A problem with many local optima is often solved more reliably by starting where a
 limit is loose and tightening it step by step, each solve starting from the previous
-solution. This is the classic continuation of trajectory optimization practice; every
+solution (for the wing-body at a 1 MW/m^2 heat limit, since ``Options.control_smoothing``,
+the direct solve is as reliable: docs/robustness.md). This is the classic continuation of trajectory optimization practice; every
 stage is an ordinary :func:`~scvx_reentry.solve` with its own stopping test.
 """
 

@@ -27,3 +27,12 @@ def test_page_counts_successes_and_reports_the_ipopt_polish_and_the_stages(tmp_p
     assert "**2 of 2** runs" in text and "10: 799.2 km -> 1: 543.1 km" in text
     assert "run 3 (linear): max_iterations: stalled" in text
     assert (tmp_path / "figures" / "rizvi2012" / "robustness.png").exists()
+
+
+def test_one_polished_run_is_described_in_the_singular(tmp_path):
+    case = Case("WB", 1.0)
+    ref = _reference_crossrange(case)
+    rows = [_row(0, ref), _row(1, 0.97 * ref, ipopt_km=0.975 * ref)]
+    text = write_docs({"WB_1": (case, rows)}, tmp_path, "cmd", 2012, "abc1234").read_text()
+    assert "IPOPT was started from the run that converged outside 0.5 %" in text
+    assert f"From it IPOPT stays more than 0.5 % below the reference ({0.975 * ref:.1f} km)" in text
