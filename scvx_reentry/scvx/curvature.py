@@ -22,8 +22,9 @@ near-linear model of the first iterations (``b0`` small) the subproblem is almos
 whose controls jump between their bounds from node to node; some of those pulses
 survived as local optima (the wing-body at 1 MW/m^2 converged 0.9-6 % short of the best
 crossrange from 8 of 20 guesses, docs/robustness.md). The term is a quadratic in the
-step, zero at a zero step: it changes the path, not the fixed points (the stopping test
-and the converged solution are those of the unsmoothed problem).
+step, zero at a zero step: it changes the path, not the stationary points. While BFGS has
+not yet replaced it, the model is stiffer than the Lagrangian, so the Newton-decrement
+stopping test sees less of the remaining gain (docs/quickstart.md, section 6).
 """
 
 from __future__ import annotations

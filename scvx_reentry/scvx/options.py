@@ -110,8 +110,9 @@ class Options:
         differs between an interval's two nodes (``D w_k = du_{k+1} - du_k``, scaled
         units; scvx/curvature.py). It keeps the first, nearly linear subproblems from
         making the controls jump between their bounds from node to node, pulses that can
-        survive as local optima; it vanishes with the step, so the converged solution is
-        that of the problem without it. 0 disables it.
+        survive as local optima; it vanishes with the step, so it does not move the
+        stationary points (a stiffer model can make the cost test stop slightly earlier).
+        0 disables it.
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     trust_region_norm : {"inf", "2"}
