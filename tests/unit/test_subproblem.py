@@ -10,11 +10,10 @@ from scvx_reentry.convex import clear_cache, get_subproblem
 
 N = 21  # a small grid: the cache is keyed by grid size too
 
-# FINDING (reported): with the default options this brachistochrone ends STALLED (trust
-# radius below radius_min = 1e-4 while every step sits on the trust-region boundary) at
-# N = 17, 21, 31 for g = 9.81 and at every N tried for g = 1.62. These tests are about
-# the cache, not the defaults, so they use a smaller radius floor with which every solve
-# here converges; the options do not enter the cache key.
+# These tests are about the cache, not the defaults, so they fix their own stopping
+# options (the options do not enter the cache key). (An early version of the defaults
+# ended this brachistochrone STALLED at N = 17, 21, 31; with the current defaults it
+# converges at those N for g = 9.81 and 1.62.)
 OPTS = dict(radius_min=1e-6, tol_step=1e-7, tol_cost=1e-9)  # time accuracy ~1e-8 (see below)
 
 
