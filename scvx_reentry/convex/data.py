@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.spec import ProblemSpec
+from ..transcription.discretize import interval_blocks
 from ..transcription.linearize import Linearization, Reference
 from ..transcription.scaling import Scaling
 from .subproblem import Subproblem
@@ -103,7 +104,7 @@ def iteration_values(sub: Subproblem, sc: Scaling, ref: Reference, lin: Lineariz
     pt = sc.tf_scale
     Xh, Uh, tfh = scaled_reference(sc, ref)
     Zh = np.hstack([Xh, Uh])
-    Wh = np.hstack([Xh[:-1], Uh[:-1], Uh[1:], np.full((K, 1), tfh)])
+    Wh = interval_blocks(Zh, tfh, n)
     Ct = np.swapaxes(hess_chol, 1, 2)  # C_k'
     zs = sc.z_scale
     vals = {

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..transcription.discretize import interval_blocks
+
 __all__ = ["penalty", "penalty_expression", "nonlinear_cost", "linear_cost", "model_residuals"]
 
 
@@ -71,7 +73,7 @@ def model_residuals(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.nda
     nonlinear problem never delivers (a solve then crawls at the smallest radius).
     """
     disc = lin_ref.disc
-    K, n = disc.defect.shape
+    n = disc.defect.shape[1]
     dz = dz_hat * z_scale  # physical
     dtf = dtf_hat * tf_scale
     dx, du = dz[:, :n], dz[:, n:]
@@ -82,7 +84,7 @@ def model_residuals(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.nda
     if lin_ref.G is not None and lin_ref.g.size:
         parts.append(np.maximum(lin_ref.g + np.einsum("qkj,kj->qk", lin_ref.G, dz), 0.0).ravel())
     if lin_ref.G_int is not None and lin_ref.g_int.size:
-        dw = np.hstack([dz[:-1], dz[1:, n:], np.full((K, 1), dtf)])
+        dw = interval_blocks(dz, dtf, n)
         parts.append(np.maximum(lin_ref.g_int + np.einsum("qkpj,kj->qkp", lin_ref.G_int, dw),
                                 0.0).ravel())
     return nu, (np.concatenate(parts) if parts else np.zeros(0))

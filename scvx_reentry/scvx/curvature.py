@@ -31,13 +31,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..transcription.discretize import interval_blocks
+
 __all__ = ["BlockBFGS", "initial_block", "interval_blocks", "cost_gradient_blocks"]
-
-
-def interval_blocks(dZ: np.ndarray, dtf: float, n: int) -> np.ndarray:
-    """``(K, d)`` blocks ``[dx_k, du_k, du_{k+1}, dtf]`` of a per-node array ``dZ (N, n+m)``."""
-    K = dZ.shape[0] - 1
-    return np.hstack([dZ[:-1], dZ[1:, n:], np.full((K, 1), dtf)])
 
 
 def cost_gradient_blocks(grad_z: np.ndarray, grad_tf: float, n: int) -> np.ndarray:

@@ -31,7 +31,7 @@ import numpy as np
 
 from .derivatives import FunctionEvaluator
 
-__all__ = ["Discretization", "discretize", "propagate"]
+__all__ = ["Discretization", "discretize", "propagate", "interval_blocks"]
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,14 @@ class Discretization:
     defect: np.ndarray
     fractions: np.ndarray = None  # (P,) positions of the interior points in the intervals
     y_interior: np.ndarray = None  # (K, P, n, 1 + d): [x | Psi] at the interior points
+
+
+def interval_blocks(Z: np.ndarray, tf: float, n: int) -> np.ndarray:
+    """``(K, d)`` blocks ``w_k = [x_k, u_k, u_{k+1}, t_f]`` of a per-node array
+    ``Z (N, n+m)`` (values or changes): the variables interval ``k``'s flow map, and so
+    ``A_k, Bm_k, Bp_k, S_k``, depend on."""
+    K = Z.shape[0] - 1
+    return np.hstack([Z[:-1], Z[1:, n:], np.full((K, 1), tf)])
 
 
 def interior_steps(substeps: int, points: int) -> list[int]:
