@@ -351,9 +351,7 @@ class Subproblem:
                 t_as = time.perf_counter() - t_as
                 if raw is not None:
                     method = "active-set"
-                    self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
-                                      b=np.array(data["b"], float),
-                                      c=np.array(self.P["c"].value, float))
+                    self._remember(data, raw, chain, inv)
             if raw is None:
                 if data is None:
                     data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
@@ -364,10 +362,7 @@ class Subproblem:
                 t_cl = time.perf_counter()
                 raw = chain.solver.solve_via_data(data, False, False, opts)
                 t_cl = time.perf_counter() - t_cl
-                # CVXPY refills the arrays of data in place on its next call: copy b
-                self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
-                                  b=np.array(data["b"], float),
-                                  c=np.array(self.P["c"].value, float))
+                self._remember(data, raw, chain, inv)
                 self._active = None
             # the solution of the original problem, without evaluating its objective
             # (Problem.unpack_results would, reading every Parameter densely)
@@ -414,6 +409,12 @@ class Subproblem:
         self._last = self._active = None
         return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel status {st}",
                                 solve_time=solve_time, wall_time=wall, iterations=iters)
+
+    def _remember(self, data, raw, chain, inv) -> None:
+        """Keep a solved QP as the start of the next working-set attempt."""
+        # CVXPY refills the arrays of data in place on its next call: copy b
+        self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
+                          b=np.array(data["b"], float), c=np.array(self.P["c"].value, float))
 
     def _c_to_b(self):
         """``(rows, signs)``: the constraint-vector entry ``b[rows[i]]`` moves by
