@@ -91,7 +91,7 @@ def scaled_dynamics(sc: Scaling, disc) -> tuple[np.ndarray, np.ndarray]:
 
 
 def iteration_values(sub: Subproblem, sc: Scaling, ref: Reference, lin: Linearization,
-                     radius: float, w_virtual: float, w_buffer: float,
+                     radius: float, w_virtual, w_buffer: float,
                      w_proximal: float, state_radius_factor: float,
                      hess_chol: np.ndarray, bounds: dict) -> dict:
     """Values that change every iteration: dynamics, constraint rows, cost, trust region.
@@ -117,7 +117,7 @@ def iteration_values(sub: Subproblem, sc: Scaling, ref: Reference, lin: Lineariz
         "tf_ref": tfh,
         "c_z": lin.cost_grad_z * zs,
         "c_tf": lin.cost_grad_tf * pt,
-        "w_virtual": w_virtual,
+        "w_virtual": np.broadcast_to(np.asarray(w_virtual, float), (sub.n,)).copy(),
         "w_buffer": w_buffer,
     }
     rx = state_radius_factor * radius

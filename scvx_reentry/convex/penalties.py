@@ -4,9 +4,10 @@ Both the nonlinear penalized cost (virtual terms = nonlinear defects and constra
 violations) and the linear model cost of the subproblem (virtual terms = the subproblem's
 virtual controls ``nu`` and buffers ``s``) use the SAME exact L1 penalty
 
-    P(nu, s) = w_virtual * sum_k ||nu_k||_1 + w_buffer * sum_{k,j} s_kj,   s >= 0,
+    P(nu, s) = sum_i w_virtual,i sum_k |nu_k,i| + w_buffer * sum_{k,j} s_kj,   s >= 0,
 
-evaluated in scaled units. ``penalty`` is the numpy form, ``penalty_expression`` the
+evaluated in scaled units, with one virtual-control weight per state (scvx/weights.py; a
+scalar weight is the same for every state). ``penalty`` is the numpy form, ``penalty_expression`` the
 CVXPY form of the same formula.
 """
 
@@ -19,23 +20,28 @@ from ..transcription.discretize import interval_blocks
 __all__ = ["penalty", "penalty_expression", "nonlinear_cost", "linear_cost", "model_residuals"]
 
 
-def penalty(w_virtual: float, w_buffer: float, virtual: np.ndarray, buffers: np.ndarray) -> float:
-    """Exact L1 penalty of virtual controls (K, n) and nonnegative buffers (N, q)."""
-    return float(w_virtual * np.abs(virtual).sum() + w_buffer * np.sum(buffers))
+def penalty(w_virtual, w_buffer: float, virtual: np.ndarray, buffers: np.ndarray) -> float:
+    """Exact L1 penalty of virtual controls (K, n) and nonnegative buffers (N, q);
+    ``w_virtual`` is a number or one weight per state ``(n,)``."""
+    return float(np.sum(np.abs(virtual) * w_virtual) + w_buffer * np.sum(buffers))
 
 
 def penalty_expression(w_virtual, w_buffer, virtual, buffers):
-    """CVXPY expression of :func:`penalty`; weights may be Parameters (DPP-safe)."""
+    """CVXPY expression of :func:`penalty`; weights may be Parameters (DPP-safe), the
+    virtual-control weight a scalar or a vector ``(n,)`` over the columns of ``virtual``."""
     import cvxpy as cp
 
-    expr = w_virtual * cp.sum(cp.abs(virtual))
+    if getattr(w_virtual, "ndim", 0) == 1:
+        expr = cp.sum(cp.abs(virtual) @ w_virtual)
+    else:
+        expr = w_virtual * cp.sum(cp.abs(virtual))
     for b in (buffers if isinstance(buffers, (list, tuple)) else [buffers]):
         if b is not None:
             expr = expr + w_buffer * cp.sum(b)
     return expr
 
 
-def nonlinear_cost(lin, x_scale: np.ndarray, w_virtual: float, w_buffer: float) -> float:
+def nonlinear_cost(lin, x_scale: np.ndarray, w_virtual, w_buffer: float) -> float:
     """Penalized nonlinear cost ``J(z) = cost(z) + P(defect(z), max(0, g(z)))`` (scaled).
 
     ``lin`` is the :class:`~scvx_reentry.transcription.linearize.Linearization` at ``z``
@@ -48,7 +54,7 @@ def nonlinear_cost(lin, x_scale: np.ndarray, w_virtual: float, w_buffer: float) 
 
 
 def linear_cost(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray,
-                tf_scale: float, nu: np.ndarray, s: np.ndarray, w_virtual: float,
+                tf_scale: float, nu: np.ndarray, s: np.ndarray, w_virtual,
                 w_buffer: float, quadratic: float = 0.0) -> float:
     """Model cost ``L(z)`` of a subproblem solution, consistent with its objective.
 

@@ -2,7 +2,7 @@
 
 In scaled variables (hats dropped) with ``z_k = [x_k, u_k]`` and ``w_k = [x_k, u_k, u_{k+1}, t_f]``:
 
-    minimize    c_z . Z + c_tf t_f  +  w_virtual sum |nu|  +  w_buffer sum s
+    minimize    c_z . Z + c_tf t_f  +  sum_i w_virtual,i sum_k |nu_k,i|  +  w_buffer sum s
                 + 1/2 sum_k ||C_k' (w_k - w_ref,k)||^2                 (quasi-Newton)
                 + w_proximal (||Z - Zref||^2 + (t_f - tfref)^2)       (optional)
     subject to  x_{k+1} = M_k w_k + c_k + nu_k                  k = 0..N-2  (dynamics)
@@ -277,7 +277,7 @@ class Subproblem:
 
         # cost: linearized objective + the exact penalty
         cz, ctf = par("c_z", (N, n + m)), par("c_tf", ())
-        wv, wb = par("w_virtual", (), nonneg=True), par("w_buffer", (), nonneg=True)
+        wv, wb = par("w_virtual", (n,), nonneg=True), par("w_buffer", (), nonneg=True)
         obj = cp.sum(cp.multiply(cz, Z)) + ctf * tf + penalty_expression(
             wv, wb, nu, [b for b in (self.s, self.s_int) if b is not None])
         # quasi-Newton model 1/2 sum_k ||C_k' (w_k - w_ref,k)||^2 with B_k = C_k C_k'

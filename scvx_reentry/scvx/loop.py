@@ -26,6 +26,7 @@ control problems and its convergence properties"), in the names of the code:
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any, Mapping
 
 import numpy as np
@@ -43,7 +44,7 @@ from ..solution.history import IterationRecord, format_header, format_row
 from ..solution.solution import Solution
 from ..transcription.derivatives import FunctionEvaluator
 from ..transcription.discretize import interior_steps
-from ..transcription.grid import Grid
+from ..transcription.grid import Grid, continuation_sizes
 from ..transcription.linearize import (Linearization, Reference, constraint_sides, evaluate,
                                        linearize)
 from ..transcription.scaling import Scaling
@@ -52,6 +53,7 @@ from .diagnostics import feasibility_report, nonfinite_location
 from .options import Options
 from .status import Status
 from .trust_region import ratio, round_off, update_radius
+from .weights import adapted_weights
 
 __all__ = ["solve"]
 
@@ -105,7 +107,46 @@ def solve(
         opts = opts.replace(verbose=bool(verbose))
     params = spec.merged_parameters(parameters)
     grid = Grid.from_nodes(nodes)
-    return _Loop(spec, grid, opts, params, guess).run()
+    sizes = continuation_sizes(grid.N, opts.coarsest_nodes) if opts.grid_continuation else []
+    if len(sizes) < 2:
+        return _Loop(spec, grid, opts, params, guess).run()
+    return _grid_continuation(spec, [grid.coarsened(n) for n in sizes[:-1]] + [grid], opts,
+                              params, guess)
+
+
+#: coarse-grid statuses whose trajectory starts the next grid (any other: the user's guess)
+_HANDED_ON = (Status.CONVERGED, Status.INFEASIBLE)
+
+
+def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, params: dict,
+                       guess) -> Solution:
+    """Solve on each grid in turn (coarsest first), each from the previous solution, and
+    return the last grid's solution with the whole history (iterations numbered across
+    the grids, each record carrying its grid size ``nodes``), the times summed over the
+    grids and ``timing['grids']``, one summary per grid."""
+    history, stages, timings = [], [], []
+    start, sol = guess, None
+    for i, grid in enumerate(grids):
+        if opts.verbose:
+            print(f"grid continuation: grid {i + 1} of {len(grids)}, N = {grid.N}")
+        sol = _Loop(spec, grid, opts, params, start).run()
+        history += [replace(r, iteration=len(history) + j + 1)
+                    for j, r in enumerate(sol.history)]
+        timings.append(sol.timing)
+        stages.append(dict(nodes=grid.N, status=sol.status.name, iterations=sol.iterations,
+                           objective=sol.objective, total_s=sol.timing["total_s"]))
+        if sol.status is Status.INTERRUPTED:
+            break
+        start = sol if sol.status in _HANDED_ON else guess
+    timing = dict(sol.timing)
+    for key in ("total_s", "compile_s", "build_s"):
+        timing[key] = float(sum(t[key] for t in timings))
+    timing["cached_subproblem"] = all(t["cached_subproblem"] for t in timings)
+    timing["first_linearize_s"] = timings[0]["first_linearize_s"]
+    timing["grids"] = stages
+    steps = " -> ".join(f"{st['iterations']} on N = {st['nodes']}" for st in stages)
+    return replace(sol, history=tuple(history), timing=timing,
+                   message=f"{sol.message} (grid continuation: {steps})")
 
 
 def _buffers(res) -> np.ndarray:
@@ -131,6 +172,8 @@ class _Loop:
         # penalty weights: raised by penalty_growth when the iterates are stationary but
         # infeasible, up to w_max (an exact penalty needs w above the multipliers)
         self.w_virtual, self.w_buffer = opts.w_virtual, opts.w_buffer
+        # one virtual-control weight per state, at most w_virtual (scvx/weights.py)
+        self.w_state = np.full(spec.n, opts.w_virtual)
         # (weight, sum of virtual controls and buffers) at the last infeasible stationary
         # point; (penalized cost, measure) of the current infeasible stretch (stall test)
         self.infeasible_measure: tuple[float, float] | None = None
@@ -147,7 +190,7 @@ class _Loop:
         return linearize(self.spec, self.ev, self.grid, ref, self.opts.substeps, self.interior)
 
     def _cost(self, lin: Linearization) -> float:
-        return nonlinear_cost(lin, self.sc.x_scale, self.w_virtual, self.w_buffer)
+        return nonlinear_cost(lin, self.sc.x_scale, self.w_state, self.w_buffer)
 
     def _say(self, text: str) -> None:
         if self.opts.verbose:
@@ -183,7 +226,7 @@ class _Loop:
                 t_it = time.perf_counter()
                 chol = self._chol()  # the quasi-Newton blocks of this iteration's model
                 sub.set_parameters(iteration_values(sub, sc, self.ref, lin, radius,
-                                                    self.w_virtual, self.w_buffer,
+                                                    self.w_state, self.w_buffer,
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
                                                     chol, bounds))
@@ -204,7 +247,7 @@ class _Loop:
                 Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
                 nu_m, s_m = model_residuals(lin, dZ, dtf, sc.z_scale, sc.tf_scale)
                 L = linear_cost(lin, dZ, dtf, sc.z_scale, sc.tf_scale, nu_m, s_m,
-                                self.w_virtual, self.w_buffer,
+                                self.w_state, self.w_buffer,
                                 quadratic=0.5 * float(np.sum(Cs ** 2)))
                 rho = -np.inf if bad else ratio(J_ref - J_c, J_ref - L, J_ref)
                 t_solver, t_cvxpy = res.solve_time, max(res.wall_time - res.solve_time, 0.0)
@@ -294,7 +337,7 @@ class _Loop:
                     t_discretize=t_disc, t_solver=t_solver, t_cvxpy=t_cvxpy,
                     solver_iterations=res.iterations, corrected=corrected,
                     step_length=step_length, solves=solves, t_active_set=t_kkt,
-                    t_iteration=time.perf_counter() - t_it)
+                    t_iteration=time.perf_counter() - t_it, nodes=self.grid.N)
                 self.history.append(rec)
                 self._say(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the
@@ -340,6 +383,8 @@ class _Loop:
                                 f"weight {opts.w_max:g}", lin, ref_res)
                         self.infeasible_measure = (w, measure)
                         self.w_virtual = min(self.w_virtual * opts.penalty_growth, opts.w_max)
+                        self.w_state = np.minimum(self.w_state * opts.penalty_growth,
+                                                  self.w_virtual)
                         self.w_buffer = min(self.w_buffer * opts.penalty_growth, opts.w_max)
                         self._say(f"      {why} but infeasible: penalty weights -> "
                                   f"{self.w_virtual:.3g}, {self.w_buffer:.3g}")
@@ -368,6 +413,10 @@ class _Loop:
                 if accepted:
                     self.ref, lin, J_ref = cand, lin_c, J_c
                     ref_res = res
+                    if opts.adaptive_weights and res.lam is not None:
+                        self.w_state = adapted_weights(res.lam, self.w_virtual,
+                                                       opts.weight_margin, opts.weight_floor)
+                        J_ref = self._cost(lin)  # the merit function of the new weights
                 elif new_radius < opts.radius_min:
                     status = Status.NUMERICAL_ERROR if bad else Status.STALLED
                     msg = (f"non-finite values at every trial step: {bad}" if bad else

@@ -54,6 +54,23 @@ class Options:
         declared.
     penalty_growth, w_max : float
         Growth factor (> 1) and cap of the penalty weights.
+    adaptive_weights : bool
+        Give each state its own virtual-control weight, following the multipliers of its
+        dynamics rows (Powell's rule for an exact L1 merit function: a weight only needs
+        to exceed the multiplier): after every accepted step,
+        ``w_i = min(w, max(weight_floor * w, weight_margin * max_k |lambda_k,i|))``
+        with ``w`` the current ``w_virtual`` (scvx/weights.py). A state whose multipliers
+        are small (a free downrange angle, a well-damped altitude) then no longer turns
+        each step's second-order defect into a rejection. Off by default: on the
+        waverider without a heat limit (N = 100, no grid continuation) it cut the rejected
+        steps from 28 to 8 and the solve time from 7.7 to 4.9 s, but with the grid
+        continuation 3 of the 20 wing-body robustness guesses of docs/robustness.md ended
+        more than 0.5 % below the best crossrange (0 of 20 with one weight). False: every
+        state has ``w``.
+    weight_margin : float
+        Factor (> 1) by which an adaptive weight exceeds its state's largest multiplier.
+    weight_floor : float
+        Smallest adaptive weight as a fraction of ``w_virtual``, in (0, 1].
     w_proximal : float
         Weight of the proximal term ``||z - z_ref||^2`` (scaled) added to the
         subproblem cost: makes the step unique and shrink to zero at convergence instead
@@ -113,6 +130,17 @@ class Options:
         survive as local optima; it vanishes with the step, so it does not move the
         stationary points (a stiffer model can make the cost test stop slightly earlier).
         0 disables it.
+    grid_continuation : bool
+        Solve first on coarser grids and start each finer grid from the coarser solution
+        (interpolated), ending on the requested grid: the node count is halved (rounded
+        up) while the half has at least ``coarsest_nodes`` nodes, so 100 nodes are solved
+        as 50 -> 100 and 400 as 50 -> 100 -> 200 -> 400; a clustered grid keeps its
+        distribution (``Grid.coarsened``). Most of the iterations, those that find the
+        shape of the trajectory, then cost what a coarse grid costs. Each grid gets
+        ``max_iterations``. A coarse grid that ends neither CONVERGED nor INFEASIBLE
+        hands the original guess to the next grid. False: the requested grid only.
+    coarsest_nodes : int
+        Smallest grid of a grid continuation (>= 3).
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     trust_region_norm : {"inf", "2"}
@@ -143,6 +171,9 @@ class Options:
     w_buffer: float = 30.0
     penalty_growth: float = 10.0
     w_max: float = 1e5
+    adaptive_weights: bool = False
+    weight_margin: float = 3.0
+    weight_floor: float = 0.01
     w_proximal: float = 0.0
     tol_step: float = 1e-7
     tol_cost: float = 1e-6
@@ -158,6 +189,8 @@ class Options:
     quasi_newton: bool = True
     hessian_initial: float = 1e-3
     control_smoothing: float = 1.0
+    grid_continuation: bool = True
+    coarsest_nodes: int = 40
     substeps: int = 8
     trust_region_norm: str = "inf"
     max_subproblem_retries: int = 5
@@ -180,8 +213,16 @@ class Options:
         need(isinstance(self.radius_resets, int) and not isinstance(self.radius_resets, bool)
              and self.radius_resets >= 0, "radius_resets", "must be an integer >= 0",
              "e.g. 3, or 0 to disable")
+        need(isinstance(self.weight_margin, (int, float)) and math.isfinite(self.weight_margin)
+             and self.weight_margin > 1, "weight_margin", "must be a finite number > 1",
+             "e.g. 3.0")
+        need(isinstance(self.weight_floor, (int, float)) and 0 < self.weight_floor <= 1,
+             "weight_floor", "must be a number in (0, 1]", "e.g. 0.01, or 1 for fixed weights")
         need(isinstance(self.stall_decrease, (int, float)) and 0 < self.stall_decrease < 1,
              "stall_decrease", "must be a number in (0, 1)", "e.g. 0.02")
+        need(isinstance(self.coarsest_nodes, int) and not isinstance(self.coarsest_nodes, bool)
+             and self.coarsest_nodes >= 3, "coarsest_nodes", "must be an integer >= 3",
+             "e.g. 40")
         for f in ("max_iterations", "substeps", "max_subproblem_retries", "stall_iterations"):
             v = getattr(self, f)
             need(isinstance(v, int) and not isinstance(v, bool) and v >= 1, f,

@@ -61,6 +61,9 @@ class IterationRecord:
         Clarabel solves of this iteration: the subproblem and the second-order corrections
         that the working-set method (``convex/active_set.py``) did not solve from the
         previous solution's active set (0 when it solved them all).
+    nodes : int
+        Grid size ``N`` of the subproblem (the coarse grids of a grid continuation come
+        first, ``Options.grid_continuation``); 0 in files saved before it was recorded.
     """
 
     iteration: int
@@ -86,6 +89,7 @@ class IterationRecord:
     solves: int = 1
     t_active_set: float = 0.0
     t_iteration: float = 0.0
+    nodes: int = 0
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -94,6 +98,7 @@ class IterationRecord:
 # (header, width, formatter)
 COLUMNS = (
     ("iter", 4, lambda r: f"{r.iteration:4d}"),
+    ("N", 4, lambda r: f"{r.nodes:4d}"),
     ("objective", 13, lambda r: f"{r.objective:13.6e}"),
     ("J", 11, lambda r: f"{r.penalized_cost:11.4e}"),
     ("virtual", 8, lambda r: f"{r.virtual:8.1e}"),

@@ -8,7 +8,18 @@ import numpy as np
 
 from ..errors import ModelError
 
-__all__ = ["Grid"]
+__all__ = ["Grid", "continuation_sizes"]
+
+
+def continuation_sizes(nodes: int, coarsest: int) -> list[int]:
+    """Grid sizes of a grid continuation ending at ``nodes``, coarsest first: ``nodes``
+    halved (rounded up) as long as the half has at least ``coarsest`` nodes, e.g.
+    ``continuation_sizes(400, 40) == [50, 100, 200, 400]``; ``[nodes]`` alone when even
+    one halving would go below ``coarsest``."""
+    sizes = [int(nodes)]
+    while (sizes[-1] + 1) // 2 >= max(int(coarsest), 3):
+        sizes.append((sizes[-1] + 1) // 2)
+    return sizes[::-1]
 
 
 @dataclass(frozen=True)
@@ -60,6 +71,15 @@ class Grid:
         tau = s - strength * np.sin(2 * np.pi * s) / (2 * np.pi)
         tau[0], tau[-1] = 0.0, 1.0
         return cls(tau)
+
+    def coarsened(self, nodes: int) -> "Grid":
+        """A grid of ``nodes`` points with the same distribution: the node times
+        interpolated at ``nodes`` evenly spaced fractional node indices of this grid (so a
+        clustered grid stays clustered where it was)."""
+        N = self.tau.size
+        tau = np.interp(np.linspace(0.0, N - 1.0, int(nodes)), np.arange(N), self.tau)
+        tau[0], tau[-1] = 0.0, 1.0
+        return Grid(tau)
 
     @property
     def N(self) -> int:

@@ -1,0 +1,52 @@
+"""Grid continuation (Options.grid_continuation): coarse grids first, each from the last."""
+
+import numpy as np
+import pytest
+
+import scvx_reentry as sr
+from problems.brachistochrone import brachistochrone, cycloid
+from scvx_reentry.transcription.grid import Grid, continuation_sizes
+
+
+@pytest.mark.parametrize("nodes, sizes", [
+    (100, [50, 100]), (200, [50, 100, 200]), (400, [50, 100, 200, 400]),
+    (101, [51, 101]), (79, [40, 79]), (78, [78]), (51, [51]),
+])
+def test_grid_sizes_halve_down_to_the_coarsest(nodes, sizes):
+    assert continuation_sizes(nodes, 40) == sizes
+
+
+def test_a_coarsened_grid_keeps_the_ends_and_the_clustering():
+    fine = Grid.clustered(101, 0.5)
+    coarse = fine.coarsened(51)
+    assert coarse.N == 51 and coarse.tau[0] == 0.0 and coarse.tau[-1] == 1.0
+    assert np.all(np.diff(coarse.tau) > 0)
+    # every second fine node: the same clustered times
+    np.testing.assert_allclose(coarse.tau, fine.tau[::2], atol=1e-15)
+    np.testing.assert_allclose(Grid.uniform(101).coarsened(26).tau, np.linspace(0, 1, 26),
+                               atol=1e-15)
+
+
+def test_a_solve_on_101_nodes_goes_through_51_and_keeps_both_histories():
+    sol = sr.solve(brachistochrone(), nodes=101)
+    assert sol.status is sr.Status.CONVERGED and sol.N == 101
+    grids = sol.timing["grids"]
+    assert [g["nodes"] for g in grids] == [51, 101]
+    assert [g["status"] for g in grids] == ["CONVERGED", "CONVERGED"]
+    nodes = [r.nodes for r in sol.history]
+    assert nodes == [51] * grids[0]["iterations"] + [101] * grids[1]["iterations"]
+    assert [r.iteration for r in sol.history] == list(range(1, sol.iterations + 1))
+    assert sol.timing["total_s"] == pytest.approx(sum(g["total_s"] for g in grids))
+    assert "grid continuation: " in sol.message
+    assert sol.tf == pytest.approx(cycloid(10.0, -5.0, 9.81)[2], rel=1e-3)
+    direct = sr.solve(brachistochrone(), nodes=101, grid_continuation=False)
+    assert {r.nodes for r in direct.history} == {101} and "grids" not in direct.timing
+    assert direct.tf == pytest.approx(sol.tf, rel=1e-5)
+
+
+def test_a_coarse_grid_that_does_not_converge_hands_on_the_original_guess():
+    sol = sr.solve(brachistochrone(), nodes=101, max_iterations=3)
+    assert [g["status"] for g in sol.timing["grids"]] == ["MAX_ITERATIONS", "MAX_ITERATIONS"]
+    # the fine grid started from the declared guess, as a direct solve does
+    direct = sr.solve(brachistochrone(), nodes=101, max_iterations=3, grid_continuation=False)
+    assert sol.history[3].objective == pytest.approx(direct.history[0].objective, rel=1e-12)
