@@ -3,6 +3,9 @@
 Measures: one linearization + discretization at N=100; per-iteration time outside Clarabel
 vs Clarabel's own time; the first DPP compile at N=200; and that a second solve of the same
 structure with other parameter values pays no compile. Run: python benchmarks/bench_engine.py
+
+Every solve here is on the one grid named (``grid_continuation=False``): the figures are
+those of the engine at that N.
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ def kkt_factorization_times(model, guess, N):
 
     active_set._factorize = capture
     try:
-        solve(model, nodes=N, guess=guess, max_iterations=6, substeps=8)
+        solve(model, nodes=N, guess=guess, max_iterations=6, substeps=8, grid_continuation=False)
     finally:
         active_set._factorize = original
     if not captured:
@@ -89,8 +92,10 @@ def main():
               f"substeps: {1e3 * t:.1f} ms (median of 20)")
     for N in (100, 200):
         clear_cache()
-        first = solve(model, nodes=N, guess=guess, max_iterations=2, substeps=8)  # compiles
-        sol = solve(model, nodes=N, guess=guess, max_iterations=15, substeps=8)
+        first = solve(model, nodes=N, guess=guess, max_iterations=2, substeps=8,
+                      grid_continuation=False)  # compiles
+        sol = solve(model, nodes=N, guess=guess, max_iterations=15, substeps=8,
+                    grid_continuation=False)
         h = sol.history
         clarabel = np.array([r.t_solver - r.t_active_set for r in h])
         qp = np.array([r.t_solver for r in h])
@@ -116,7 +121,7 @@ def main():
         if N == 100:
             kkt_factorization_times(model, guess, N)
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,
-                     parameters={"qdot_max": 1.0e6, "q_max": 300e3})
+                     parameters={"qdot_max": 1.0e6, "q_max": 300e3}, grid_continuation=False)
         print(f"  N={N}: second solve, other parameter values: cached subproblem = "
               f"{sol2.timing['cached_subproblem']}, compile {sol2.timing['compile_s']:.2f} s, "
               f"first iteration cvxpy overhead {1e3 * sol2.history[0].t_cvxpy:.1f} ms")

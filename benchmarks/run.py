@@ -129,7 +129,15 @@ def _run_record(sol, wall: float) -> dict:
     kkt = float(sum(getattr(r, "t_active_set", 0.0) for r in h))
     total = float(tm.get("total_s", wall))
     compile_s = float(tm.get("compile_s", 0.0) or 0.0)
+    # the iterations on the requested grid (a grid continuation solves coarser grids first)
+    fine = [r for r in h if getattr(r, "nodes", sol.N) in (sol.N, 0)]
+    grids = tm.get("grids") or [dict(nodes=sol.N, iterations=int(sol.iterations))]
     return dict(status=sol.status.name, success=bool(sol.success), iterations=int(sol.iterations),
+                grids=[dict(nodes=int(g["nodes"]), iterations=int(g["iterations"])) for g in grids],
+                fine_iterations=len(fine),
+                fine_t_iteration=float(sum(r.t_iteration for r in fine)),
+                fine_t_solver=float(sum(r.t_solver for r in fine)),
+                fine_t_active_set=float(sum(r.t_active_set for r in fine)),
                 rejected=int(sum(1 for r in h if not r.accepted)),
                 corrected=int(sum(1 for r in h if getattr(r, "corrected", False))),
                 solver_iterations=int(sum(getattr(r, "solver_iterations", 0) for r in h)),
@@ -401,7 +409,20 @@ def scvx_stats(res: dict) -> dict:
             for key in ("t_discretize", "t_cvxpy", "t_solver", "t_other", "t_active_set")}
     tot = float(np.mean([r["total_s"] for r in runs]))
     clarabel = max(sums["t_solver"] - sums["t_active_set"], 1e-12)
+    fine_it = max(int(runs[k].get("fine_iterations", runs[k]["iterations"])), 1)
+    fine = {key: float(np.mean([r.get(key, 0.0) for r in runs]))
+            for key in ("fine_t_iteration", "fine_t_solver", "fine_t_active_set")}
     return dict(median_s=med, min_s=float(t.min()), max_s=float(t.max()), iterations=int(runs[k]["iterations"]),
+                fine_iterations=fine_it, grids=runs[k].get("grids", []),
+                grids_text=" + ".join(f"{g['iterations']} on {g['nodes']}" for g in runs[k].get("grids", [])),
+                # per iteration on the requested grid: whole iteration, QP solvers, outside them
+                fine_iter_s=fine["fine_t_iteration"] / fine_it, fine_solver_s=fine["fine_t_solver"] / fine_it,
+                fine_clarabel_s=(fine["fine_t_solver"] - fine["fine_t_active_set"]) / fine_it,
+                fine_outside_pct=100.0 * (fine["fine_t_iteration"] - fine["fine_t_solver"])
+                / max(fine["fine_t_solver"], 1e-12),
+                fine_outside_clarabel_pct=100.0 * (fine["fine_t_iteration"] - fine["fine_t_solver"]
+                                                   + fine["fine_t_active_set"])
+                / max(fine["fine_t_solver"] - fine["fine_t_active_set"], 1e-12),
                 iter_set=sorted(set(it.tolist())), rejected=int(runs[k]["rejected"]),
                 per_iter_s=float(np.median(t / np.maximum(it, 1))), status=runs[k]["status"],
                 success=all(r["success"] for r in runs), total_mean_s=tot,
@@ -490,16 +511,16 @@ def evaluate_goals(data: dict) -> list[dict]:
     # (2)
     parts, oks = [], []
     for p, s, ss in at_goal_n():
-        it = max(ss["iterations"], 1)
-        oks.append(ss["outside_pct"] < GOAL_OUTSIDE)
-        out = ss["total_mean_s"] - ss["t_solver"]
-        parts.append(f"{p}: {1e3 * out / it:.1f} ms vs {1e3 * ss['t_solver'] / it:.1f} ms = "
-                     f"**{ss['outside_pct']:.0f} %** (Clarabel alone: "
-                     f"{1e3 * (ss['t_solver'] - ss['t_active_set']) / it:.1f} ms, outside it "
-                     f"{ss['outside_clarabel_pct']:.0f} %)")
+        oks.append(ss["fine_outside_pct"] < GOAL_OUTSIDE)
+        out = ss["fine_iter_s"] - ss["fine_solver_s"]
+        parts.append(f"{p}: {1e3 * out:.1f} ms vs {1e3 * ss['fine_solver_s']:.1f} ms = "
+                     f"**{ss['fine_outside_pct']:.0f} %** (Clarabel alone: "
+                     f"{1e3 * ss['fine_clarabel_s']:.1f} ms, outside it "
+                     f"{ss['fine_outside_clarabel_pct']:.0f} %; {ss['fine_iterations']} iterations on N = {GOAL_N})")
     goals.append(dict(goal=f"(2) per iteration at N = {GOAL_N}: time outside the QP solvers (discretization, "
                            f"CVXPY, the loop) < {GOAL_OUTSIDE:g} % of the QP solvers' time (the Clarabel calls "
-                           "and the working-set solves of hot starts and corrections)",
+                           "and the working-set solves of hot starts and corrections), over the iterations on "
+                           f"the N = {GOAL_N} grid (`IterationRecord.t_iteration` and `t_solver`)",
                       value="; ".join(parts) or "needs N = 100", verdict=verdict(oks)))
     # (3)
     parts, oks = [], []
@@ -531,8 +552,9 @@ def evaluate_goals(data: dict) -> list[dict]:
     parts, oks = [], []
     for p, s, ss in at_goal_n():
         oks.append(ss["success"] and ss["iterations"] <= GOAL_ITERS)
-        parts.append(f"{p}: **{ss['iterations']}** ({ss['status']})")
-    goals.append(dict(goal=f"(5) seed cases converge in at most {GOAL_ITERS} SCvx iterations at N = {GOAL_N}",
+        parts.append(f"{p}: **{ss['iterations']}** ({ss['grids_text'] or ss['iterations']}; {ss['status']})")
+    goals.append(dict(goal=f"(5) seed cases converge in at most {GOAL_ITERS} SCvx iterations at N = {GOAL_N} "
+                           "(all iterations counted, those of the coarse grids of the grid continuation too)",
                       value="; ".join(parts) or "needs N = 100", verdict=verdict(oks)))
     return goals
 
@@ -557,7 +579,8 @@ def make_figures(data: dict, figdir: Path) -> dict:
                 continue
             Ns = [r["N"] for r in rs]
             st = [stats(r) for r in rs]
-            for ax, key, lab in ((axes[0], "median_s", "solve"), (axes[1], "per_iter_s", "iteration")):
+            it_key = "fine_iter_s" if kind == "scvx" else "per_iter_s"
+            for ax, key, lab in ((axes[0], "median_s", "solve"), (axes[1], it_key, "iteration")):
                 ts = [s[key] for s in st]
                 k = fit_slope(Ns, ts)
                 slopes[(p, kind, lab)] = k
@@ -648,6 +671,12 @@ def render(data: dict, out: Path) -> Path:
         "* **scvx_reentry**: the seed cases through `problems.rizvi2012.study.solve_case(case, nodes=N)` "
         "(clustered grid, the library's default options, its constant-control initial guess); the "
         "brachistochrone through `scvx_reentry.solve(model, nodes=N)` (uniform grid, defaults). "
+        "The defaults include the **grid continuation** (`Options.grid_continuation`, docs/algorithm.md): "
+        "N = 100 is solved as 50 -> 100, N = 200 as 50 -> 100 -> 200, N = 400 as 50 -> 100 -> 200 -> 400, "
+        "each grid from the coarser solution, and N = 50 directly; *iterations* count every grid's "
+        "(*per grid* splits them), *solve time* is the whole sequence, *per iteration on N* is the "
+        "mean `t_iteration` of the iterations on the requested grid only. "
+        "The first solve of a configuration compiles every grid of its sequence. "
         "Each configuration runs in a fresh worker process: `scvx_reentry.convex.clear_cache()`, then a "
         f"**first solve** that pays the compile (DPP canonicalization + first Clarabel call, `sol.timing['compile_s']`), "
         f"made on a problem of the same structure with other numbers (for a seed case its sibling case, e.g. WB_1 for "
@@ -694,16 +723,16 @@ def render(data: dict, out: Path) -> Path:
                   key=lambda r: (data["problems"].index(r["problem"]), r["N"]))
     L.append("## scvx_reentry\n")
     if scvx:
-        L.append("| problem | N | status | iterations | rejected | first-solve compile [s] | solve [s] (min–max) | "
-                 "per iteration [ms] (solve / iterations) | objective | re-integrated | terminal errors (re-integration) | "
+        L.append("| problem | N | status | iterations | per grid (grid continuation) | rejected | first-solve compile [s] | "
+                 "solve [s] (min–max) | per iteration on N [ms] | objective | re-integrated | terminal errors (re-integration) | "
                  "peak RSS [MB] (after imports) |")
-        L.append("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---|---:|")
+        L.append("|---|---:|---|---:|---|---:|---:|---:|---:|---:|---:|---|---:|")
         for r in scvx:
             s = scvx_stats(r)
             its = s["iterations"] if len(s["iter_set"]) == 1 else "/".join(map(str, s["iter_set"]))
-            L.append(f"| {r['problem']} | {r['N']} | {s['status']} | {its} | {s['rejected']} | "
+            L.append(f"| {r['problem']} | {r['N']} | {s['status']} | {its} | {s['grids_text'] or '–'} | {s['rejected']} | "
                      f"{r['primer']['compile_s']:.2f} | {s['median_s']:.2f} ({s['min_s']:.2f}–{s['max_s']:.2f}) | "
-                     f"{1e3 * s['per_iter_s']:.1f} | {r['objective']:.5f} | {r['objective_reint']:.5f} | "
+                     f"{1e3 * s['fine_iter_s']:.1f} | {r['objective']:.5f} | {r['objective_reint']:.5f} | "
                      f"{_err_text(r['check']['terminal'])} | {r['rss_peak_mb']:.0f} ({r['rss_import_mb']:.0f}) |")
         L.append("\nObjective: crossrange [km] for the seed cases, t_f [s] for the brachistochrone "
                  "(analytic optimum 1.80130 s).\n")
