@@ -19,7 +19,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from problems.rizvi2012.cases import CASES  # noqa: E402
-from problems.rizvi2012.study import solve_case  # noqa: E402
+from problems.rizvi2012.study import STUDY_OPTIONS, solve_case  # noqa: E402
 from scvx_reentry.convex import active_set  # noqa: E402
 
 
@@ -38,7 +38,8 @@ def count_outcomes(case, nodes: int):
 
     active_set.ActiveSetQP.solve = counted
     try:
-        sol, _ = solve_case(case, nodes)
+        # one grid (no grid continuation): the working set's record on that grid size
+        sol, _ = solve_case(case, nodes, options=STUDY_OPTIONS.replace(grid_continuation=False))
     finally:
         active_set.ActiveSetQP.solve = original
     return sol, tally
