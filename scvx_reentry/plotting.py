@@ -17,7 +17,8 @@ def _figure(nrows, ncols, size):
 
 def plot_convergence(sol, title: str | None = None):
     """Per iteration, on log axes: change of cost, virtual control and buffers, defect,
-    trust radius and step; rejected iterations marked with x.
+    trust radius and step; rejected iterations marked with x, the first iteration on each
+    finer grid of a grid continuation by a dotted vertical line.
 
     Returns
     -------
@@ -56,7 +57,13 @@ def plot_convergence(sol, title: str | None = None):
             for v in (sol.options.rho0, sol.options.rho1, sol.options.rho2):
                 ax[1, 1].axhline(v, color="0.6", lw=0.8, ls="--")
         ax[1, 1].set_title("ratio rho (clipped to [-1, 2])")
+    nodes = [getattr(r, "nodes", 0) for r in h]
+    switches = [(h[i].iteration, nodes[i]) for i in range(1, len(h)) if nodes[i] != nodes[i - 1]]
     for a in ax.flat:
+        for x, n in switches:
+            a.axvline(x - 0.5, color="0.4", lw=0.9, ls=":")
+            a.annotate(f"N = {n}", (x - 0.5, 1.0), xycoords=("data", "axes fraction"),
+                       xytext=(2, -10), textcoords="offset points", fontsize=7, color="0.3")
         a.set_xlabel("iteration")
         a.grid(True, which="both", alpha=0.3)
         if a.get_legend_handles_labels()[0]:

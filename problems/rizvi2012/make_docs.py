@@ -788,6 +788,11 @@ def page_convergence(records, hdr) -> str:
            "## How to read the table\n",
            "All quantities except `objective` are in scaled units (docs/algorithm.md, "
            "section 2). One row per solved convex subproblem:\n",
+           "- `N`: the grid of the subproblem. With the grid continuation (docs/algorithm.md, "
+           "end of section 9; on by default) a solve at N = 100 first solves N = 50 from the "
+           "guess, then N = 100 from that solution: at the switch (a dotted line in the plot) "
+           "the trust radius, the curvature model and the penalty weights start again, and the "
+           "objective moves by the difference between the two grids' optima.",
            "- `objective`: the user's objective at the candidate, here the final latitude "
            "phi(t_f) in rad (crossrange / 6378 km).",
            "- `J`: the nonlinear penalized cost of the candidate: the scaled cost (minus "
