@@ -499,14 +499,15 @@ def evaluate_goals(data: dict) -> list[dict]:
             continue
         ss, qs = scvx_stats(s), peer_stats(q)
         ratio = ss["median_s"] / qs["median_s"]
-        gap = 100.0 * abs(s["objective"] - qs["objective"]) / abs(qs["objective"])
-        ok = ratio <= GOAL_RATIO and gap <= GOAL_GAP and ss["success"] and qs["success"]
+        # signed: the seed cases maximize the crossrange, a positive gap is a better one
+        gap = 100.0 * (s["objective"] - qs["objective"]) / abs(qs["objective"])
+        ok = ratio <= GOAL_RATIO and gap >= -GOAL_GAP and ss["success"] and qs["success"]
         oks.append(ok)
         parts.append(f"{p}: {ss['median_s']:.2f} s / {qs['median_s']:.2f} s = **{ratio:.1f}x**, "
-                     f"crossrange {s['objective']:.2f} vs {qs['objective']:.2f} km, gap **{gap:.3f} %**"
+                     f"crossrange {s['objective']:.2f} vs {qs['objective']:.2f} km, gap **{gap:+.3f} %**"
                      + ("" if ss["success"] and qs["success"] else f" ({ss['status']} / {qs['status']})"))
     goals.append(dict(goal=f"(1) per solve at N = {GOAL_N}: scvx time / peer time <= {GOAL_RATIO:g}, "
-                           f"crossrange within {GOAL_GAP:g} % of the peer's",
+                           f"crossrange within {GOAL_GAP:g} % of the peer's or better (gap = (scvx - peer) / peer)",
                       value="; ".join(parts) or "needs scvx and the peer at N = 100", verdict=verdict(oks)))
     # (2)
     parts, oks = [], []
