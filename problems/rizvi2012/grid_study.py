@@ -1,9 +1,9 @@
 """Grid study of the seed cases: Table 3's quantities at N = 50, 100, 200 and 400 nodes.
 
 Shows which quantities are settled at the N = 100 of ``scvx-reentry reproduce`` and which
-are not: the final values (T, R_down, R_cross, Q_total) move by hundredths of a percent
-from N = 100 to N = 400, the peak normal load ``n_z max`` (a short pull-out transient that
-the objective hardly depends on) by several percent. Every solve is
+are not: the final values (T, R_down, R_cross, Q_total) move by a few tenths of a percent at
+most from N = 100 to N = 400, the peak normal load ``n_z max`` (a short pull-out transient
+that the objective hardly depends on) by several percent. Every solve is
 ``study.solve_case(case, nodes=N)`` with the library's defaults (so with its grid
 continuation); the peaks come from the dense re-integration (``study.summarize``).
 

@@ -556,9 +556,9 @@ def table3_section(study, nodes) -> str:
                    + ", ".join(f"{lab} {worst_ref[k]:.2f} %" for k, lab in KEYS) + ".\n")
     txt.append("The same quantities at N = 50, 100, 200 and 400 are in "
                "[grid_study.md](grid_study.md) (`python -m problems.rizvi2012.grid_study`): "
-               "the final values are settled at N = 100 to hundredths of a percent, the peak "
-               "normal load n_z max is not (a short pull-out transient whose shape the "
-               "crossrange hardly depends on).\n")
+               "from N = 100 to N = 400 the final values move by a few tenths of a percent at "
+               "most, the peak normal load n_z max by several percent (a short pull-out "
+               "transient whose shape the crossrange hardly depends on).\n")
     return "\n".join(txt)
 
 

@@ -6,8 +6,9 @@ References
 * An independent Hermite-Simpson collocation of the same model solved with IPOPT (CasADi),
   N = 400, made by ``tests/reference/nlp_reference.py``: ``tests/reference/data/*.json``.
 
-Each case is solved once per test session (module fixture) at N = 100 from the guess of
-``problems/rizvi2012`` (a constant-control simulation), with the study's options.
+Each case is solved once per test session (module fixtures) at N = 100, and at N = 200 for
+the grid checks, from the guess of ``problems/rizvi2012`` (a constant-control simulation),
+with the study's options.
 """
 
 from __future__ import annotations
@@ -71,8 +72,9 @@ def test_table3(solved, name):
     assert res["Rcross_km"] <= max(paper["Rcross_km"], reference(case)["Rcross_km"]) * 1.015
     if name == "WB_1":
         # n_z max sits at the pull-out (t ~ 36 s, alpha ~ 44 deg) in a direction the
-        # crossrange is nearly flat in: 8.4-8.5 g at N = 100, 8.64 g at N = 200, 8.73 g by
-        # IPOPT at N = 400 (tests/reference), 8.9 g in the paper. Not within 3 % here.
+        # crossrange is nearly flat in: 8.45 g at N = 100, 8.91 g at N = 200, 8.97 g at
+        # N = 400 (docs/grid_study.md), 8.73 g by IPOPT at N = 400 (tests/reference), 8.9 g
+        # in the paper. Not within 3 % at N = 100 (test_nz_max_on_a_finer_grid: at N = 200).
         assert res["nzmax_g"] == pytest.approx(paper["nzmax_g"], rel=0.06)
         assert res["nzmax_g"] < paper["nzmax_g"] * 0.97  # remove this case when it holds
     else:
@@ -95,11 +97,27 @@ def test_against_independent_reference(solved, name):
     assert np.max(np.abs(V - np.asarray(tr["V"]))) < 60.0  # m/s, out of 4113
 
 
-def test_grid_independence():
-    case = Case("WB", 1.5)
-    r100 = summarize(case, *solve_case(case, nodes=100), verify=False)["Rcross_km"]
-    r200 = summarize(case, *solve_case(case, nodes=200), verify=False)["Rcross_km"]
-    assert r200 == pytest.approx(r100, rel=5e-3)
+@pytest.fixture(scope="module")
+def solved200():
+    out = {}
+    for case in FEASIBLE:
+        sol, veh = solve_case(case, nodes=200)
+        out[case.name] = (sol, summarize(case, sol, veh, verify=False))
+    return out
+
+
+@pytest.mark.parametrize("name", [c.name for c in FEASIBLE])
+def test_grid_independence(solved, solved200, name):
+    sol, res200 = solved200[name]
+    assert sol.status is sr.Status.CONVERGED, sol.message
+    assert res200["Rcross_km"] == pytest.approx(solved[name][3]["Rcross_km"], rel=5e-3)
+
+
+@pytest.mark.parametrize("name", [c.name for c in FEASIBLE])
+def test_nz_max_on_a_finer_grid(solved200, name):
+    # the peak normal load is a short transient: at N = 200 every case is within 3 % of
+    # Table 3 (the paper rounds it to 0.1 g), WB 1.0 included (docs/grid_study.md)
+    assert solved200[name][1]["nzmax_g"] == pytest.approx(TABLE3[name]["nzmax_g"], rel=0.03)
 
 
 def test_waverider_at_5_MW_is_infeasible_with_the_reason():
