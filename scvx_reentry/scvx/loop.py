@@ -52,7 +52,7 @@ from .curvature import BlockBFGS, cost_gradient_blocks, initial_block, interval_
 from .diagnostics import feasibility_report, nonfinite_location
 from .options import Options
 from .status import Status
-from .trust_region import ratio, round_off, update_radius
+from .trust_region import another_correction, ratio, round_off, update_radius
 from .weights import adapted_weights
 
 __all__ = ["solve"]
@@ -278,9 +278,12 @@ class _Loop:
                     rho_j = ratio(J_ref - cj[3], J_ref - L, J_ref)
                     if rho_j <= rho:
                         break
+                    more = another_correction(rho, rho_j, opts.correction_progress)
                     cand, lin_c, bad, J_c, dZ, dtf, step, _ = cj
                     res, rho, corrected = res_j, rho_j, True
                     last = res
+                    if not more:
+                        break
                 sub.set_parameters({"c": c_base})
                 n = spec.n
                 # size of the step relative to the trust region (1 = on its boundary)

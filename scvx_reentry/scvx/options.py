@@ -95,6 +95,14 @@ class Options:
         At most this many corrections per iteration: while the ratio is below ``rho2``,
         re-solve with the latest candidate's linearization errors added to the dynamics
         (the step keeps its prediction); 0 disables them.
+    correction_progress : float
+        A correction that raises the ratio from ``rho`` to ``rho_c`` is kept if
+        ``rho_c > rho``; another correction follows only if it closed at least this
+        fraction of the gap, ``rho_c - rho >= correction_progress * (1 - rho)`` (for
+        ``rho > -1``; below, any gain continues). On an infeasible case each correction
+        raised the ratio a little and cost a Clarabel solve: with 0 (every gain
+        continues) the waverider at 5 MW/m^2 took 13.5 s to be declared INFEASIBLE, with
+        0.3 it takes 4.8 s. In [0, 1).
     qp_hot_start : bool
         Solve each subproblem first by the working-set method of ``convex/active_set.py``
         started at the active set of the previous subproblem's solution (as SQP codes
@@ -181,6 +189,7 @@ class Options:
     tol_buffer: float = 1e-6
     tol_defect: float = 1e-6
     second_order_correction: int = 4
+    correction_progress: float = 0.3
     qp_hot_start: bool = True
     backtracking: int = 2
     stall_iterations: int = 15
@@ -213,6 +222,9 @@ class Options:
         need(isinstance(self.radius_resets, int) and not isinstance(self.radius_resets, bool)
              and self.radius_resets >= 0, "radius_resets", "must be an integer >= 0",
              "e.g. 3, or 0 to disable")
+        need(isinstance(self.correction_progress, (int, float))
+             and 0 <= self.correction_progress < 1, "correction_progress",
+             "must be a number in [0, 1)", "e.g. 0.3, or 0 to continue on any gain")
         need(isinstance(self.weight_margin, (int, float)) and math.isfinite(self.weight_margin)
              and self.weight_margin > 1, "weight_margin", "must be a finite number > 1",
              "e.g. 3.0")

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from .options import Options
 
-__all__ = ["ratio", "update_radius", "round_off"]
+__all__ = ["ratio", "update_radius", "round_off", "another_correction"]
 
 
 def round_off(reference_cost: float) -> float:
@@ -58,3 +58,12 @@ def update_radius(rho: float, radius: float, opts: Options,
     if rho < opts.rho2 or step_fraction < 0.99:
         return True, radius
     return True, min(radius * opts.grow, opts.radius_max)
+
+
+def another_correction(rho: float, rho_corrected: float, progress: float) -> bool:
+    """Whether a second-order correction that raised the ratio from ``rho`` to
+    ``rho_corrected`` (> ``rho``) is followed by another: only if it closed at least the
+    fraction ``progress`` of the gap to a perfect model, ``rho_corrected - rho >=
+    progress * (1 - rho)`` (``Options.correction_progress``); below ``rho = -1`` (a step
+    the model got badly wrong, or non-finite) any gain continues."""
+    return rho <= -1.0 or rho_corrected - rho >= progress * (1.0 - rho)

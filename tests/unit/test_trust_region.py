@@ -211,3 +211,17 @@ def test_initial_curvature_block_smooths_only_control_differences():
     assert not np.allclose(bfgs.B[0], B0)
     bfgs.reset()
     np.testing.assert_array_equal(bfgs.B, np.broadcast_to(B0, (4, d, d)))
+
+
+@pytest.mark.parametrize("rho, rho_c, progress, expected", [
+    (0.2, 0.5, 0.3, True),      # closed 0.3 of the gap 0.8 (needs 0.24)
+    (0.2, 0.4, 0.3, False),     # 0.2 < 0.24
+    (0.6, 0.65, 0.0, True),     # progress 0: any gain continues
+    (-5.0, -4.9, 0.3, True),    # a badly wrong step: any gain continues
+    (-float("inf"), -3.0, 0.3, True),
+    (0.69, 0.699, 0.3, False),
+])
+def test_another_correction_needs_progress_on_the_gap(rho, rho_c, progress, expected):
+    from scvx_reentry.scvx.trust_region import another_correction
+
+    assert another_correction(rho, rho_c, progress) is expected
