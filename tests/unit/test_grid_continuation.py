@@ -50,3 +50,12 @@ def test_a_coarse_grid_that_does_not_converge_hands_on_the_original_guess():
     # the fine grid started from the declared guess, as a direct solve does
     direct = sr.solve(brachistochrone(), nodes=101, max_iterations=3, grid_continuation=False)
     assert sol.history[3].objective == pytest.approx(direct.history[0].objective, rel=1e-12)
+
+
+def test_a_continued_solution_saves_and_loads_with_its_grids(tmp_path):
+    sol = sr.solve(brachistochrone(), nodes=101)
+    sol.save(tmp_path / "b.npz")
+    back = sr.Solution.load(tmp_path / "b.npz", model=brachistochrone())
+    assert [r.nodes for r in back.history] == [r.nodes for r in sol.history]
+    assert back.timing["grids"] == sol.timing["grids"]
+    np.testing.assert_array_equal(back.X, sol.X)
