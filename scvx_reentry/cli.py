@@ -55,8 +55,11 @@ def _solve_and_save(case, nodes: int, out_dir: Path, verify: bool, inputs: str) 
 def reproduce(args) -> int:
     from problems.rizvi2012 import CASES, TABLE3
     from problems.rizvi2012.cases import Case
-    from problems.rizvi2012.study import build, case_inputs
+    from problems.rizvi2012.study import REPRODUCE_NODES, build, case_inputs
     from scvx_reentry import Solution
+
+    if args.nodes is None:
+        args.nodes = REPRODUCE_NODES
 
     cases = [Case(c.vehicle, c.heat_limit_MW, args.drag) for c in CASES]
     out_dir = Path(args.out)
@@ -135,7 +138,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="scvx-reentry", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("reproduce", help="solve the seed study's six cases (Table 3)")
-    r.add_argument("--nodes", type=int, default=100, help="grid size N (default 100)")
+    r.add_argument("--nodes", type=int, default=None,
+                   help="grid size N (default 200: problems.rizvi2012.study.REPRODUCE_NODES)")
     r.add_argument("--out", default="results", help="output folder (default ./results)")
     r.add_argument("--json", default=None, help="write the results JSON here")
     r.add_argument("--drag", choices=("study", "printed"), default="study",

@@ -29,10 +29,11 @@ from pathlib import Path
 import numpy as np
 
 from scvx_reentry import Solution, physics
+from scvx_reentry.transcription.grid import continuation_sizes
 
 from .cases import CASES, TABLE3, Case
 from .figures import Q_MAX, columns_to_histories, histories, write_figures
-from .study import STUDY_OPTIONS, build, solve_case
+from .study import REPRODUCE_NODES, STUDY_OPTIONS, build, solve_case
 
 __all__ = ["main", "run_cases", "write_pages"]
 
@@ -92,7 +93,7 @@ def run_case(case: Case, nodes: int, from_dir: Path | None) -> dict:
     return rec
 
 
-def run_cases(nodes: int = 100, from_dir: Path | None = None, printed: bool = True) -> list:
+def run_cases(nodes: int = REPRODUCE_NODES, from_dir: Path | None = None, printed: bool = True) -> list:
     cases = list(CASES) + (list(PRINTED) if printed else [])
     return [run_case(c, nodes, from_dir) for c in cases]
 
@@ -785,6 +786,7 @@ def page_rizvi(records, nodes, hdr) -> str:
 def page_convergence(records, hdr) -> str:
     study = [r for r in records if r["case"].drag == "study"]
     opts = STUDY_OPTIONS
+    nodes = study[0]["sol"].N if study else REPRODUCE_NODES
     fig = FIG_SUBDIR.as_posix()
     out = ["# Convergence of the seed-study solves\n", hdr,
            "For each case of [rizvi2012.md](rizvi2012.md): the iteration table "
@@ -794,10 +796,12 @@ def page_convergence(records, hdr) -> str:
            "All quantities except `objective` are in scaled units (docs/algorithm.md, "
            "section 2). One row per solved convex subproblem:\n",
            "- `N`: the grid of the subproblem. With the grid continuation (docs/algorithm.md, "
-           "end of section 9; on by default) a solve at N = 100 first solves N = 50 from the "
-           "guess, then N = 100 from that solution: at the switch (a dotted line in the plot) "
-           "the trust radius, the curvature model and the penalty weights start again, and the "
-           "objective moves by the difference between the two grids' optima.",
+           "end of section 9; on by default) a solve at N = "
+           f"{nodes} solves N = {' -> '.join(map(str, continuation_sizes(nodes, opts.coarsest_nodes)))}, "
+           "the first from the guess, each next one from the last solution: at each switch (a "
+           "dotted line in the plot) the trust radius, the curvature model and the penalty "
+           "weights start again, and the objective moves by the difference between the grids' "
+           "optima.",
            "- `objective`: the user's objective at the candidate, here the final latitude "
            "phi(t_f) in rad (crossrange / 6378 km).",
            "- `J`: the nonlinear penalized cost of the candidate: the scaled cost (minus "
@@ -928,7 +932,8 @@ def write_pages(records, out: Path, nodes: int, command: str, started: str, wall
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m problems.rizvi2012.make_docs",
                                  description=__doc__.split("\n\n")[0])
-    ap.add_argument("--nodes", type=int, default=100, help="grid size N (default 100)")
+    ap.add_argument("--nodes", type=int, default=REPRODUCE_NODES,
+                    help=f"grid size N (default {REPRODUCE_NODES}, as scvx-reentry reproduce)")
     ap.add_argument("--out", default="docs", help="docs folder (default ./docs)")
     ap.add_argument("--from", dest="from_dir", default=None,
                     help="load <case>.npz from this `scvx-reentry reproduce` output folder")

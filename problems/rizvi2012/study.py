@@ -31,6 +31,13 @@ def build(case: Case):
 # 1585.9 km and n_z 7.8 g; clustered, 1589.8 km and 9.2 g (IPOPT at N = 400: 1590.2, 9.0).
 GRID_CLUSTERING = 0.5
 
+# The grid of `scvx-reentry reproduce` and of docs/rizvi2012.md. At N = 100 the final values
+# are settled (T, R_down, R_cross, Q_total move by at most 0.2 % up to N = 400) but the
+# peak normal load is not: WB 1.0 has n_z max 8.48 g at N = 100, 8.91 g at N = 200 and
+# 8.97 g at N = 400 against 8.9 g in Table 3 (docs/grid_study.md). N = 200 resolves every
+# case's n_z max to 1.4 % of Table 3 and the whole command still takes under a minute.
+REPRODUCE_NODES = 200
+
 
 def solve_case(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS):
     """Solve one case on ``nodes`` clustered nodes; returns ``(solution, vehicle)``."""
