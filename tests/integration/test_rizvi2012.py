@@ -48,6 +48,10 @@ def solved():
 @pytest.mark.parametrize("name", [c.name for c in FEASIBLE])
 def test_converged_and_verified(solved, name):
     case, sol, veh, res = solved[name]
+    assert_converged_and_verified(case, sol, veh)
+
+
+def assert_converged_and_verified(case, sol, veh):
     assert sol.status is sr.Status.CONVERGED, sol.message
     ver = sol.verify()
     # terminal conditions met by the independent re-integration of the controls
@@ -99,14 +103,15 @@ def solved200():
     out = {}
     for case in FEASIBLE:
         sol, veh = solve_case(case, nodes=200)
-        out[case.name] = (sol, summarize(case, sol, veh, verify=False))
+        out[case.name] = (case, sol, veh, summarize(case, sol, veh, verify=False))
     return out
 
 
 @pytest.mark.parametrize("name", [c.name for c in FEASIBLE])
 def test_grid_independence(solved, solved200, name):
-    sol, res200 = solved200[name]
-    assert sol.status is sr.Status.CONVERGED, sol.message
+    case, sol, veh, res200 = solved200[name]
+    # the grid of scvx-reentry reproduce (study.REPRODUCE_NODES): converged and verified too
+    assert_converged_and_verified(case, sol, veh)
     assert res200["Rcross_km"] == pytest.approx(solved[name][3]["Rcross_km"], rel=5e-3)
 
 
@@ -114,7 +119,7 @@ def test_grid_independence(solved, solved200, name):
 def test_nz_max_on_a_finer_grid(solved200, name):
     # the peak normal load is a short transient: at N = 200 every case is within 3 % of
     # Table 3 (the paper rounds it to 0.1 g), WB 1.0 included (docs/grid_study.md)
-    assert solved200[name][1]["nzmax_g"] == pytest.approx(TABLE3[name]["nzmax_g"], rel=0.03)
+    assert solved200[name][3]["nzmax_g"] == pytest.approx(TABLE3[name]["nzmax_g"], rel=0.03)
 
 
 def test_waverider_at_5_MW_is_infeasible_with_the_reason():
