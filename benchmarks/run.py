@@ -412,17 +412,17 @@ def scvx_stats(res: dict) -> dict:
     fine_it = max(int(runs[k].get("fine_iterations", runs[k]["iterations"])), 1)
     fine = {key: float(np.mean([r.get(key, 0.0) for r in runs]))
             for key in ("fine_t_iteration", "fine_t_solver", "fine_t_active_set")}
+    fine_clarabel = fine["fine_t_solver"] - fine["fine_t_active_set"]
     return dict(median_s=med, min_s=float(t.min()), max_s=float(t.max()), iterations=int(runs[k]["iterations"]),
                 fine_iterations=fine_it, grids=runs[k].get("grids", []),
                 grids_text=" + ".join(f"{g['iterations']} on {g['nodes']}" for g in runs[k].get("grids", [])),
                 # per iteration on the requested grid: whole iteration, QP solvers, outside them
                 fine_iter_s=fine["fine_t_iteration"] / fine_it, fine_solver_s=fine["fine_t_solver"] / fine_it,
-                fine_clarabel_s=(fine["fine_t_solver"] - fine["fine_t_active_set"]) / fine_it,
+                fine_clarabel_s=fine_clarabel / fine_it,
                 fine_outside_pct=100.0 * (fine["fine_t_iteration"] - fine["fine_t_solver"])
                 / max(fine["fine_t_solver"], 1e-12),
-                fine_outside_clarabel_pct=100.0 * (fine["fine_t_iteration"] - fine["fine_t_solver"]
-                                                   + fine["fine_t_active_set"])
-                / max(fine["fine_t_solver"] - fine["fine_t_active_set"], 1e-12),
+                fine_outside_clarabel_pct=100.0 * (fine["fine_t_iteration"] - fine_clarabel)
+                / max(fine_clarabel, 1e-12),
                 iter_set=sorted(set(it.tolist())), rejected=int(runs[k]["rejected"]),
                 per_iter_s=float(np.median(t / np.maximum(it, 1))), status=runs[k]["status"],
                 success=all(r["success"] for r in runs), total_mean_s=tot,

@@ -28,13 +28,10 @@ def penalty(w_virtual, w_buffer: float, virtual: np.ndarray, buffers: np.ndarray
 
 def penalty_expression(w_virtual, w_buffer, virtual, buffers):
     """CVXPY expression of :func:`penalty`; weights may be Parameters (DPP-safe), the
-    virtual-control weight a scalar or a vector ``(n,)`` over the columns of ``virtual``."""
+    virtual-control weight a vector ``(n,)`` over the columns of ``virtual``."""
     import cvxpy as cp
 
-    if getattr(w_virtual, "ndim", 0) == 1:
-        expr = cp.sum(cp.abs(virtual) @ w_virtual)
-    else:
-        expr = w_virtual * cp.sum(cp.abs(virtual))
+    expr = cp.sum(cp.abs(virtual) @ w_virtual)
     for b in (buffers if isinstance(buffers, (list, tuple)) else [buffers]):
         if b is not None:
             expr = expr + w_buffer * cp.sum(b)

@@ -33,7 +33,7 @@ import numpy as np
 
 from ..transcription.discretize import interval_blocks
 
-__all__ = ["BlockBFGS", "initial_block", "interval_blocks", "cost_gradient_blocks"]
+__all__ = ["BlockBFGS", "initial_block", "cost_gradient_blocks"]
 
 
 def cost_gradient_blocks(grad_z: np.ndarray, grad_tf: float, n: int) -> np.ndarray:

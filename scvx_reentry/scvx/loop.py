@@ -43,12 +43,12 @@ from ..model.spec import ProblemSpec
 from ..solution.history import IterationRecord, format_header, format_row
 from ..solution.solution import Solution
 from ..transcription.derivatives import FunctionEvaluator
-from ..transcription.discretize import interior_steps
+from ..transcription.discretize import interior_steps, interval_blocks
 from ..transcription.grid import Grid, continuation_sizes
 from ..transcription.linearize import (Linearization, Reference, constraint_sides, evaluate,
                                        linearize)
 from ..transcription.scaling import Scaling
-from .curvature import BlockBFGS, cost_gradient_blocks, initial_block, interval_blocks
+from .curvature import BlockBFGS, cost_gradient_blocks, initial_block
 from .diagnostics import feasibility_report, nonfinite_location
 from .options import Options
 from .status import Status

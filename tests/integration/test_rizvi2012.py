@@ -36,13 +36,18 @@ def reference(case: Case) -> dict:
     return json.loads((DATA / f"rizvi2012_{case.vehicle}_{lim}{suffix}.json").read_text())
 
 
-@pytest.fixture(scope="module")
-def solved():
+def _solve_feasible(nodes: int) -> dict:
+    """``{name: (case, solution, vehicle, Table-3 quantities)}`` of every feasible case."""
     out = {}
     for case in FEASIBLE:
-        sol, veh = solve_case(case, nodes=100)
+        sol, veh = solve_case(case, nodes=nodes)
         out[case.name] = (case, sol, veh, summarize(case, sol, veh, verify=False))
     return out
+
+
+@pytest.fixture(scope="module")
+def solved():
+    return _solve_feasible(100)
 
 
 @pytest.mark.parametrize("name", [c.name for c in FEASIBLE])
@@ -100,11 +105,7 @@ def test_against_independent_reference(solved, name):
 
 @pytest.fixture(scope="module")
 def solved200():
-    out = {}
-    for case in FEASIBLE:
-        sol, veh = solve_case(case, nodes=200)
-        out[case.name] = (case, sol, veh, summarize(case, sol, veh, verify=False))
-    return out
+    return _solve_feasible(200)
 
 
 @pytest.mark.parametrize("name", [c.name for c in FEASIBLE])
