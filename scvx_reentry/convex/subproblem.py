@@ -31,6 +31,7 @@ from enum import Enum
 import cvxpy as cp
 import numpy as np
 import scipy.sparse as sp
+from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
 
 from ..model.spec import ProblemSpec
 from ..transcription.linearize import constraint_sides
@@ -445,8 +446,6 @@ class Subproblem:
         """Cone dimensions of ``data`` when the working-set method can start from the
         solution ``raw`` on it (zero and nonnegative cones only, a solved ``raw``), else
         None."""
-        from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
-
         dims = data[ConicSolver.DIMS]
         if dims.soc or dims.psd or dims.exp or getattr(dims, "p3d", None):
             return None

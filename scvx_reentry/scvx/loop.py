@@ -186,8 +186,9 @@ class _Loop:
         self.zero_chol = np.zeros((K, d, d))
         self.t_start = time.perf_counter()
 
-    def _linearize(self, ref: Reference) -> Linearization:
-        return linearize(self.spec, self.ev, self.grid, ref, self.opts.substeps, self.interior)
+    def _linearize(self, ref: Reference, evaluated: Linearization | None = None) -> Linearization:
+        return linearize(self.spec, self.ev, self.grid, ref, self.opts.substeps, self.interior,
+                         evaluated)
 
     def _cost(self, lin: Linearization) -> float:
         return nonlinear_cost(lin, self.sc.x_scale, self.w_state, self.w_buffer)
@@ -315,7 +316,7 @@ class _Loop:
                     # trial points were only evaluated; the chosen candidate gets its
                     # derivatives (curvature update, and the next subproblem if accepted)
                     t1 = time.perf_counter()
-                    lin_c = self._linearize(cand)
+                    lin_c = self._linearize(cand, lin_c)
                     t_disc += time.perf_counter() - t1
                     bad = nonfinite_location(spec, self.grid, cand, lin_c, self.ev)
                     if bad:

@@ -19,8 +19,10 @@ the exact linearization of the flow map,
 
 and the nonlinear defect ``d_k = x_prop,k - x_{k+1}``. Every interval is integrated at
 once with a fixed-step RK4 (``substeps`` steps per interval): no adaptive integrator and no
-Python loop over nodes. For a linear time-invariant system the result equals the
-matrix-exponential FOH discretization to the RK4 truncation error.
+Python loop over nodes. The state is propagated first (:func:`propagate_stages`); the
+sensitivities follow from the Jacobians at all its stage points, evaluated in one call
+(:func:`discretize`; docs/algorithm.md section 4). For a linear time-invariant system the
+result equals the matrix-exponential FOH discretization to the RK4 truncation error.
 """
 
 from __future__ import annotations
@@ -31,7 +33,8 @@ import numpy as np
 
 from .derivatives import FunctionEvaluator
 
-__all__ = ["Discretization", "discretize", "propagate", "interval_blocks"]
+__all__ = ["Discretization", "Propagation", "discretize", "propagate", "propagate_stages",
+           "interval_blocks"]
 
 
 @dataclass(frozen=True)
@@ -79,26 +82,77 @@ def interior_steps(substeps: int, points: int) -> list[int]:
     return [j for j in js if 0 < j < substeps]
 
 
-def _rk4(rhs, y, h, nsub, record=()):
-    """Fixed-step RK4 of ``dy/dtau = rhs(frac, y)`` over ``nsub`` substeps of each interval.
+#: RK4 stage positions inside a substep (fractions of it) and weights
+_NODES = np.array([0.0, 0.5, 0.5, 1.0])
 
-    ``h`` (K,) are the substep lengths; ``frac`` is the position inside the interval in
-    [0, 1] (scalar, the same for every interval). With ``record`` (substep indices) it
-    returns ``(y_end, [y after substep j for j in record])``.
+
+@dataclass(frozen=True)
+class Propagation:
+    """The nonlinear RK4 propagation of every interval, with its stage states.
+
+    Attributes
+    ----------
+    x_prop : (K, n)
+        State at the end of each interval, from its node ``X[k]``.
+    x_stage : (S, 4, K, n)
+        State at stage ``i`` of substep ``j`` of interval ``k`` (``x_stage[j, 0]`` is the
+        state at the start of substep ``j``); the points where :func:`discretize` evaluates
+        the Jacobians.
+    X, U, tf
+        The reference it was computed from (``discretize`` reuses it only for the same one).
     """
-    shape = (-1,) + (1,) * (y.ndim - 1)
-    hh = h.reshape(shape)
-    saved = []
-    for j in range(nsub):
-        if j in record:
-            saved.append(y)
-        f0 = j / nsub
-        k1 = rhs(f0, y)
-        k2 = rhs(f0 + 0.5 / nsub, y + 0.5 * hh * k1)
-        k3 = rhs(f0 + 0.5 / nsub, y + 0.5 * hh * k2)
-        k4 = rhs(f0 + 1.0 / nsub, y + hh * k3)
-        y = y + hh / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return (y, saved) if record else y
+
+    x_prop: np.ndarray
+    x_stage: np.ndarray
+    X: np.ndarray
+    U: np.ndarray
+    tf: float
+
+    def interior_states(self, interior) -> np.ndarray:
+        """States at the start of the substeps ``interior``: (K, P, n)."""
+        return np.moveaxis(self.x_stage[list(interior), 0], 0, 1)
+
+    def matches(self, X: np.ndarray, U: np.ndarray, tf: float) -> bool:
+        """Whether this is the propagation of the reference ``(X, U, tf)``."""
+        return (float(tf) == self.tf and np.array_equal(X, self.X)
+                and np.array_equal(U, self.U))
+
+
+def _stage_fractions(substeps: int) -> np.ndarray:
+    """(S, 4) positions in the interval, in [0, 1], of every RK4 stage of every substep."""
+    return (np.arange(substeps)[:, None] + _NODES[None, :]) / substeps
+
+
+def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarray,
+                     tf: float, substeps: int) -> Propagation:
+    """Fixed-step RK4 of ``dx/dtau = t_f f(x, u)`` with FOH controls over every interval at
+    once (``substeps`` steps per interval, from the node ``X[k]``), keeping the stage states.
+
+    Parameters
+    ----------
+    tau : (N,) normalized grid; X : (N, n), U : (N, m) node values (physical units)
+    tf : float
+        Final time (s).
+    """
+    K, n = X.shape[0] - 1, X.shape[1]
+    h = (np.diff(tau) / substeps)[:, None]  # (K, 1) substep lengths
+    U0, U1 = U[:-1], U[1:]
+    fr = _stage_fractions(substeps)
+    xs = np.empty((substeps, 4, K, n))
+
+    def rhs(j, i, x):
+        xs[j, i] = x
+        u = (1.0 - fr[j, i]) * U0 + fr[j, i] * U1
+        return tf * ev.dynamics(x.T, u.T).T
+
+    x = X[:-1].copy()
+    for j in range(substeps):
+        k1 = rhs(j, 0, x)
+        k2 = rhs(j, 1, x + 0.5 * h * k1)
+        k3 = rhs(j, 2, x + 0.5 * h * k2)
+        k4 = rhs(j, 3, x + h * k3)
+        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return Propagation(x_prop=x, x_stage=xs, X=X, U=U, tf=float(tf))
 
 
 def propagate(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarray,
@@ -119,22 +173,25 @@ def propagate(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarr
     -------
     x_prop : (N-1, n), or ``(x_prop, x_interior (N-1, P, n))`` when ``interior`` is given
     """
-    dtau = np.diff(tau)
-    U0, U1 = U[:-1], U[1:]
-
-    def rhs(frac, x):  # x: (K, n)
-        u = (1.0 - frac) * U0 + frac * U1
-        return tf * ev.dynamics(x.T, u.T).T
-
+    prop = propagate_stages(ev, tau, X, U, tf, substeps)
     if interior:
-        y, saved = _rk4(rhs, X[:-1].copy(), dtau / substeps, substeps, record=tuple(interior))
-        return y, np.stack(saved, axis=1)
-    return _rk4(rhs, X[:-1].copy(), dtau / substeps, substeps)
+        return prop.x_prop, prop.interior_states(interior)
+    return prop.x_prop
 
 
 def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarray,
-               tf: float, substeps: int, interior: list[int] = ()) -> Discretization:
+               tf: float, substeps: int, interior: list[int] = (),
+               propagation: Propagation | None = None) -> Discretization:
     """Linearize and discretize the dynamics about the reference ``(X, U, tf)``.
+
+    The result is the RK4 integration of the augmented system ``[x | Psi]`` (the module
+    docstring), which is the exact derivative of the RK4 flow map of :func:`propagate`.
+    Because ``Psi`` enters its equations linearly and the state part does not depend on
+    it, it is computed without integrating ``Psi`` stage by stage: the states are
+    propagated first (:func:`propagate_stages`), the Jacobians evaluated at every stage of
+    every substep of every interval in ONE call, and each substep's affine map
+    ``Psi -> M_j Psi + F_j`` built from them batched over all substeps and intervals;
+    only the product of the ``substeps`` maps of each interval is sequential.
 
     Parameters
     ----------
@@ -149,43 +206,56 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     interior : list of int
         Substep indices at which the state and its sensitivities are also returned
         (``y_interior``), for path constraints between the nodes.
+    propagation : Propagation, optional
+        The propagation of this same reference (e.g. from :func:`propagate_stages` when
+        the point was evaluated as a trial point), reused instead of propagating again.
     """
     N, n = X.shape
     m = U.shape[1]
-    K = N - 1
+    K, S = N - 1, substeps
     d = n + 2 * m + 1
     U0, U1 = U[:-1], U[1:]
-    # augmented state y = [x | Psi] with Psi = [Phi, Gm, Gp, s]: shape (K, n, 1 + d)
-    y = np.zeros((K, n, 1 + d))
-    y[:, :, 0] = X[:-1]
-    y[:, :, 1:1 + n] = np.eye(n)
-
-    def rhs(frac, yy):
-        x = yy[:, :, 0]
-        u = (1.0 - frac) * U0 + frac * U1
-        f, A, B = ev.dynamics_jacobian(x.T, u.T)
-        dy = np.empty_like(yy)
-        dy[:, :, 0] = tf * f.T
-        dy[:, :, 1:] = tf * (A @ yy[:, :, 1:])
-        tB = tf * B
-        dy[:, :, 1 + n:1 + n + m] += (1.0 - frac) * tB
-        dy[:, :, 1 + n + m:1 + n + 2 * m] += frac * tB
-        dy[:, :, -1] += f.T
-        return dy
-
+    if propagation is None or not propagation.matches(X, U, tf):
+        propagation = propagate_stages(ev, tau, X, U, tf, S)
+    # stage-major (4, S, K, ...) so that every stage's slice is contiguous
+    xs = np.moveaxis(propagation.x_stage, 1, 0)
+    fr = _stage_fractions(S).T[:, :, None, None]  # (4, S, 1, 1)
+    us = (1.0 - fr) * U0 + fr * U1  # (4, S, K, m)
+    f, A, B = ev.dynamics_jacobian(xs.reshape(-1, n).T, us.reshape(-1, m).T)
+    a = tf * A.reshape(4, S, K, n, n)
+    tB = tf * B.reshape(4, S, K, n, m)
+    # forcing of Psi = [Phi | Gm, Gp, s]: zero for Phi, [t_f B lam_m, t_f B lam_p, f] after
+    E = np.concatenate([(1.0 - fr[..., None]) * tB, fr[..., None] * tB,
+                        f.T.reshape(4, S, K, n, 1)], axis=-1)  # (4, S, K, n, 2m+1)
+    # the stages of RK4 on the linear part: K_i = P_i Psi + Q_i (Q_i on the forced columns)
+    h = (np.diff(tau) / S)[None, :, None, None]  # (1, K, 1, 1)
+    P, Q = a[0], E[0]
+    Psum, Qsum = P.copy(), Q.copy()
+    for i, (c, w) in enumerate(((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)), start=1):
+        ch = c * h
+        P, Q = a[i] + ch * (a[i] @ P), E[i] + ch * (a[i] @ Q)
+        Psum += w * P
+        Qsum += w * Q
+    M = (h / 6.0) * Psum  # (S, K, n, n), without the identity
+    F = (h / 6.0) * Qsum  # (S, K, n, 2m+1)
+    Phi = np.broadcast_to(np.eye(n), (K, n, n)).copy()
+    G = np.zeros((K, n, 2 * m + 1))
+    record = set(interior)
+    saved = []
+    for j in range(S):
+        if j in record:
+            saved.append(np.concatenate([Phi, G], axis=-1))
+        Phi, G = Phi + M[j] @ Phi, G + M[j] @ G + F[j]
+    x_prop = propagation.x_prop
+    Bm, Bp, Sv = G[:, :, :m], G[:, :, m:2 * m], G[:, :, -1]
     if interior:
-        y, saved = _rk4(rhs, y, np.diff(tau) / substeps, substeps, record=tuple(interior))
-        y_int = np.stack(saved, axis=1)
-        fractions = np.array(interior, dtype=float) / substeps
+        Psi_int = np.stack(saved, axis=1)  # (K, P, n, d)
+        y_int = np.concatenate([propagation.interior_states(interior)[..., None], Psi_int],
+                               axis=-1)
+        fractions = np.array(interior, dtype=float) / S
     else:
-        y = _rk4(rhs, y, np.diff(tau) / substeps, substeps)
         y_int, fractions = None, np.zeros(0)
-    x_prop = y[:, :, 0]
-    Ad = y[:, :, 1:1 + n]
-    Bm = y[:, :, 1 + n:1 + n + m]
-    Bp = y[:, :, 1 + n + m:1 + n + 2 * m]
-    S = y[:, :, -1]
-    c = (x_prop - np.einsum("kij,kj->ki", Ad, X[:-1]) - np.einsum("kij,kj->ki", Bm, U0)
-         - np.einsum("kij,kj->ki", Bp, U1) - S * tf)
-    return Discretization(A=Ad, Bm=Bm, Bp=Bp, S=S, c=c, x_prop=x_prop, defect=x_prop - X[1:],
+    c = (x_prop - np.einsum("kij,kj->ki", Phi, X[:-1]) - np.einsum("kij,kj->ki", Bm, U0)
+         - np.einsum("kij,kj->ki", Bp, U1) - Sv * tf)
+    return Discretization(A=Phi, Bm=Bm, Bp=Bp, S=Sv, c=c, x_prop=x_prop, defect=x_prop - X[1:],
                           fractions=fractions, y_interior=y_int)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..model.spec import ProblemSpec
 from .derivatives import FunctionEvaluator
-from .discretize import Discretization, discretize, propagate
+from .discretize import Discretization, Propagation, discretize, propagate_stages
 from .grid import Grid
 
 __all__ = ["Reference", "Linearization", "linearize", "evaluate", "constraint_sides"]
@@ -64,6 +64,7 @@ class Linearization:
     objective_value: float
     g_int: np.ndarray = None
     G_int: np.ndarray = None
+    propagation: Propagation = None  # set by evaluate(): reused by linearize(evaluated=)
 
 
 def constraint_sides(spec: ProblemSpec) -> list[tuple[int, str]]:
@@ -78,16 +79,20 @@ def constraint_sides(spec: ProblemSpec) -> list[tuple[int, str]]:
 
 
 def linearize(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Reference,
-              substeps: int, interior: list[int] = ()) -> Linearization:
+              substeps: int, interior: list[int] = (),
+              evaluated: Linearization | None = None) -> Linearization:
     """Linearize dynamics, path constraints and objective about ``ref``.
 
     ``interior`` (substep indices) adds the path constraints at those points inside every
     interval (between the nodes), linearized through the state sensitivities.
+    ``evaluated``, the result of :func:`evaluate` at this same ``ref`` (a trial point that
+    was chosen), lends its state propagation, so only the derivatives are computed.
     """
     X, U, tf = ref.X, ref.U, float(ref.tf)
     N = grid.N
     sides = constraint_sides(spec)
-    disc = discretize(ev, grid.tau, X, U, tf, substeps, interior if sides else ())
+    disc = discretize(ev, grid.tau, X, U, tf, substeps, interior if sides else (),
+                      propagation=None if evaluated is None else evaluated.propagation)
     q = len(sides)
     nz = spec.n + spec.m
     g = np.zeros((q, N))
@@ -139,11 +144,13 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
     K = N - 1
     sides = constraint_sides(spec)
     q = len(sides)
+    prop = propagate_stages(ev, grid.tau, X, U, tf, substeps)
+    x_prop = prop.x_prop
     if interior and sides:
-        x_prop, x_int = propagate(ev, grid.tau, X, U, tf, substeps, interior)
+        x_int = prop.interior_states(interior)
         fr = np.array(interior, dtype=float) / substeps
     else:
-        x_prop, x_int, fr = propagate(ev, grid.tau, X, U, tf, substeps), None, np.zeros(0)
+        x_int, fr = None, np.zeros(0)
     disc = Discretization(A=None, Bm=None, Bp=None, S=None, c=None, x_prop=x_prop,
                           defect=x_prop - X[1:], fractions=fr, y_interior=None)
     g = np.zeros((q, N))
@@ -172,7 +179,8 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
         value += tf * float(grid.trapezoid_weights() @ L)
     k = obj.sense / obj.scale
     return Linearization(disc=disc, g=g, G=None, cost=k * value, cost_grad_z=None,
-                         cost_grad_tf=None, objective_value=value, g_int=g_int, G_int=None)
+                         cost_grad_tf=None, objective_value=value, g_int=g_int, G_int=None,
+                         propagation=prop)
 
 
 def _interior_constraints(spec, ev, disc, U, sides):

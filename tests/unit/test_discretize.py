@@ -284,3 +284,89 @@ def test_nonlinear_jacobians_match_finite_difference_of_propagation():
             np.testing.assert_allclose(disc.Bp[j - 1, :, 0], fd[j - 1], atol=1e-7)
     fd = (propagate(ev, tau, X, U, tf + h, sub) - propagate(ev, tau, X, U, tf - h, sub)) / (2 * h)
     np.testing.assert_allclose(disc.S, fd, atol=1e-7)
+
+
+# --- the stage-batched computation against the augmented RK4 it stands for ----------------
+def augmented_rk4(ev, tau, X, U, tf, substeps, interior):
+    """The variational equations integrated stage by stage: RK4 of ``y = [x | Psi]`` with
+    ``Psi = [Phi, Gm, Gp, s]`` (the discretize module docstring), the direct form of what
+    ``discretize`` computes from the stage Jacobians. Returns ``(y_end, [y at interior])``."""
+    N, n = X.shape
+    m = U.shape[1]
+    K, d = N - 1, n + 2 * m + 1
+    U0, U1 = U[:-1], U[1:]
+    y = np.zeros((K, n, 1 + d))
+    y[:, :, 0] = X[:-1]
+    y[:, :, 1:1 + n] = np.eye(n)
+
+    def rhs(frac, yy):
+        u = (1.0 - frac) * U0 + frac * U1
+        f, A, B = ev.dynamics_jacobian(yy[:, :, 0].T, u.T)
+        dy = np.empty_like(yy)
+        dy[:, :, 0] = tf * f.T
+        dy[:, :, 1:] = tf * (A @ yy[:, :, 1:])
+        dy[:, :, 1 + n:1 + n + m] += (1.0 - frac) * tf * B
+        dy[:, :, 1 + n + m:1 + n + 2 * m] += frac * tf * B
+        dy[:, :, -1] += f.T
+        return dy
+
+    h = (np.diff(tau) / substeps)[:, None, None]
+    saved = []
+    for j in range(substeps):
+        if j in interior:
+            saved.append(y)
+        f0 = j / substeps
+        k1 = rhs(f0, y)
+        k2 = rhs(f0 + 0.5 / substeps, y + 0.5 * h * k1)
+        k3 = rhs(f0 + 0.5 / substeps, y + 0.5 * h * k2)
+        k4 = rhs(f0 + 1.0 / substeps, y + h * k3)
+        y = y + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return y, saved
+
+
+@pytest.mark.parametrize("substeps, interior", [(8, [1, 2, 3, 4, 5, 6, 7]), (5, [2, 4]), (3, [])])
+def test_stage_batched_discretization_equals_augmented_rk4(substeps, interior):
+    spec = pendulum_cart_model().freeze()
+    ev = FunctionEvaluator(spec, dict(spec.parameters))
+    N = 11
+    tau = np.sort(np.concatenate([[0.0, 1.0], np.random.default_rng(5).uniform(0, 1, N - 2)]))
+    rng = np.random.default_rng(6)
+    X = np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-1, 1, N), rng.uniform(1, 2, N)])
+    U = rng.uniform(-1, 1, (N, 1))
+    tf = 1.7
+    disc = discretize(ev, tau, X, U, tf, substeps, interior)
+    y, saved = augmented_rk4(ev, tau, X, U, tf, substeps, interior)
+    n, m = 3, 1
+    # the same state RK4 (the stage times rounded differently: j/S + 0.5/S, (j + 0.5)/S)
+    np.testing.assert_allclose(disc.x_prop, y[:, :, 0], rtol=1e-15, atol=1e-15)
+    for got, want in ((disc.A, y[:, :, 1:1 + n]), (disc.Bm, y[:, :, 1 + n:1 + n + m]),
+                      (disc.Bp, y[:, :, 1 + n + m:1 + n + 2 * m]), (disc.S, y[:, :, -1])):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * (1 + np.max(np.abs(want))))
+    if interior:
+        np.testing.assert_allclose(disc.y_interior, np.stack(saved, axis=1), rtol=0, atol=1e-13)
+        np.testing.assert_array_equal(disc.fractions, np.array(interior) / substeps)
+    else:
+        assert disc.y_interior is None
+
+
+def test_discretize_reuses_only_the_propagation_of_its_own_reference():
+    from scvx_reentry.transcription.discretize import propagate_stages
+
+    spec = pendulum_cart_model().freeze()
+    ev = FunctionEvaluator(spec, dict(spec.parameters))
+    N = 7
+    tau = np.linspace(0.0, 1.0, N)
+    rng = np.random.default_rng(8)
+    X = np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-1, 1, N), rng.uniform(1, 2, N)])
+    U = rng.uniform(-1, 1, (N, 1))
+    fresh = discretize(ev, tau, X, U, 1.7, 6, [2, 4])
+    own = discretize(ev, tau, X, U, 1.7, 6, [2, 4],
+                     propagation=propagate_stages(ev, tau, X, U, 1.7, 6))
+    for name in ("A", "Bm", "Bp", "S", "c", "x_prop", "y_interior"):
+        np.testing.assert_array_equal(getattr(own, name), getattr(fresh, name))
+    # a propagation of another reference (other U, other t_f) is not used
+    for other in (propagate_stages(ev, tau, X, U + 0.1, 1.7, 6),
+                  propagate_stages(ev, tau, X, U, 1.8, 6)):
+        d = discretize(ev, tau, X, U, 1.7, 6, [2, 4], propagation=other)
+        np.testing.assert_array_equal(d.x_prop, fresh.x_prop)
+        np.testing.assert_array_equal(d.A, fresh.A)
