@@ -11,8 +11,9 @@ whose KKT matrix ``[[P, A_E'], [A_E, 0]]`` is the same for every correction: it 
 factorized once and each correction costs a few triangular solves instead of an
 interior-point solve (about 25 factorizations). When the active set does change (in the
 seed study, usually by one or two bounds of the trust-region box), a primal working-set
-method (Nocedal & Wright, Numerical Optimization, Algorithm 16.3, here adding every
-violated inequality, or dropping every negative multiplier, at once) moves to the new one with a few more factorizations. This is
+method (Nocedal & Wright, Numerical Optimization, Algorithm 16.3, here adding many
+violated inequalities at once, those that share no variable, or dropping every negative
+multiplier at once) moves to the new one with a few more factorizations. This is
 the second-order correction of SQP methods, which starts from the working set of the step
 it corrects (ibid., section 18.3). A result is used only if it meets the KKT conditions
 of the full QP (primal feasibility, multipliers of the active inequalities >= 0), so it is
@@ -62,6 +63,10 @@ class _Structure:
     CSC positions to them.
     """
 
+    # a column in more than HUB_SHARE of the rows (and more than HUB_ROWS rows) is shared
+    # by rows that are otherwise unrelated (the final time), not a coupling between them
+    HUB_SHARE, HUB_ROWS = 0.1, 100
+
     def __init__(self, P, A):
         rows_A, n = A.shape
         self.key = (A.shape, P.indptr.copy(), P.indices.copy(), A.indptr.copy(),
@@ -85,6 +90,14 @@ class _Structure:
               np.concatenate([self.P_off_col, np.arange(n), n + self.A_row,
                               n + np.arange(rows_A)]))), shape=(dim, dim))
         self.order = pos.data.astype(np.intp)  # CSC position -> COO entry
+        # each row's columns (CSR pattern of A), with the columns that most rows share
+        # (the final time: every interval's rows hold it) left out: rows that share no
+        # other column can enter the working set together without making it inconsistent
+        A_csr = sp.csc_matrix((np.ones(A.indices.size), A.indices, A.indptr),
+                              shape=A.shape).tocsr()
+        degree = np.diff(A.indptr)
+        self.hub = degree > max(self.HUB_SHARE * rows_A, self.HUB_ROWS)
+        self.row_ptr, self.row_cols = A_csr.indptr, A_csr.indices
         self.indices, self.indptr, self.shape = pos.indices, pos.indptr, pos.shape
 
     def matches(self, P, A) -> bool:
@@ -100,7 +113,8 @@ class ActiveSetQP:
 
     The working set starts as the active set of the earlier solution ``(s, z)``. Each
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
-    the set does not change), adds every inequality the new point violates or else drops
+    the set does not change), adds the inequalities the new point violates (of those on
+    the same variables, the most violated: :meth:`_separable`) or else drops
     every active inequality with a negative multiplier, for at most ``MAX_CHANGES``
     changes (none when more than ``MAX_MOVES`` inequalities would have to move). The
     answer is returned only when it meets the KKT conditions of the full QP (equality
@@ -224,6 +238,27 @@ class ActiveSetQP:
             sol = sol + self.lu.solve(rhs - (Ks - self.reg * sol))
         return sol[:self.n], sol[self.n:][self.E]
 
+    def _separable(self, violated: np.ndarray, slack: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """The violated inequalities that enter the working set at this change: most
+        violated first, each one only if it shares no column (the final time aside) with
+        one taken before. Rows on the same variables (two bounds of one variable,
+        neighbouring interior points of a path constraint) entering together fix those
+        variables twice, often inconsistently; the ones left out enter at a later change
+        if the new point still violates them."""
+        st = self._st
+        order = violated[np.argsort(slack[violated] / (1.0 + np.abs(b[violated])))]
+        touched = np.zeros(self.n, bool)
+        taken = []
+        ptr, cols_all, hub = st.row_ptr, st.row_cols, st.hub
+        for r in order:
+            cols = cols_all[ptr[r]:ptr[r + 1]]
+            cols = cols[~hub[cols]]
+            if touched[cols].any():
+                continue
+            touched[cols] = True
+            taken.append(r)
+        return np.array(taken, dtype=violated.dtype)
+
     def solve(self, b: np.ndarray):
         """A Clarabel-like solution for the constraint vector ``b``, or None when no
         working set within ``MAX_CHANGES`` changes meets the KKT conditions (the caller
@@ -254,7 +289,7 @@ class ActiveSetQP:
                 return None
             active = self.active
             if violated.size:
-                active = np.concatenate([active, violated])
+                active = np.concatenate([active, self._separable(violated, slack, b)])
             else:  # every active inequality with a negative multiplier leaves at once
                 active = active[~negative]
             if self.zero + active.size >= self.n:

@@ -180,3 +180,32 @@ def test_each_inequality_is_met_to_its_own_scale():
     assert moved is not None, act.refusal
     assert np.all(A @ moved.x <= b + 1e-12)
     np.testing.assert_allclose(moved.x, [1.0 - 2e-6, 0.0], atol=1e-12)
+
+
+def test_two_violated_bounds_of_one_variable_enter_one_at_a_time():
+    """x_0 has two upper bounds (2 and 1.8). From a solution where both are inactive, a
+    move of the equality violates both; as equalities together they would fix x_0 at 2
+    and at 1.8, a working set no point meets. The most violated one enters alone, the
+    other is then met: Clarabel's answer, x_0 = 1.8."""
+    n = 6
+    q = np.array([-3.0, -2.0, -1.0, 0.5, 1.0, 2.0])
+    A = sp.vstack([sp.csr_matrix(np.ones((1, n))), sp.eye(n),
+                   sp.csr_matrix(([1.0], ([0], [0])), shape=(1, n))], format="csc")
+    P = sp.eye(n, format="csc")
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    cones = [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(n + 1)]
+
+    def data(b_eq):
+        b = np.concatenate([[b_eq], np.full(n, 2.0), [1.8]])
+        return b, clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+
+    b, sol = data(-12.0)
+    act = ActiveSetQP(P, q, A, b, 1, n + 1, np.array(sol.s), np.array(sol.z))
+    assert act.active.size == 0  # x_0 = 0.58: no bound active
+    b2, sol2 = data(1.0)
+    moved = act.solve(b2)
+    assert moved is not None, act.refusal
+    np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
+    assert moved.x[0] == pytest.approx(1.8, abs=1e-9)
+    np.testing.assert_array_equal(act.active, [1 + n])  # the 1.8 bound, not the 2
