@@ -63,6 +63,35 @@ def kkt_factorization_times(model, guess, N):
           f"ordering {1e3 * again:.2f} ms (median of 20)")
 
 
+def per_iteration_split(sol, N, working_set):
+    """Print the split of the solve's iterations: Clarabel calls against everything else."""
+    h = sol.history
+    clarabel = np.array([r.t_solver - r.t_active_set for r in h])
+    qp = np.array([r.t_solver for r in h])
+    whole = np.array([r.t_iteration for r in h])
+    label = ("default options (working-set QP solves on)" if working_set else
+             "qp_working_set=False (Clarabel solves every QP)")
+    print(f"  N={N}, {label}: per iteration (median of {len(h)}): whole iteration "
+          f"{1e3 * np.median(whole):.1f} ms = Clarabel calls (setup and solve) "
+          f"{1e3 * np.median(clarabel):.1f} ms + outside them "
+          f"{1e3 * np.median(whole - clarabel):.1f} ms, of which discretization "
+          f"{1e3 * np.median([r.t_discretize for r in h]):.1f} ms, CVXPY "
+          f"{1e3 * np.median([r.t_cvxpy for r in h]):.1f} ms, working-set QP solves "
+          f"{1e3 * np.median([r.t_active_set for r in h]):.1f} ms; "
+          f"{sum(r.solves for r in h)} Clarabel calls, {whole.sum():.2f} s in all")
+    # an iteration whose QPs were all solved by the working set has no Clarabel time
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_it = (whole - clarabel) / clarabel
+    line = (f"  N={N}, {label}: time outside Clarabel / Clarabel's own time: median "
+            f"{100 * np.median(per_it):.0f} % ({int(np.sum(clarabel == 0))} iterations "
+            f"without a Clarabel call), whole solve "
+            f"{100 * (whole.sum() - clarabel.sum()) / clarabel.sum():.0f} %")
+    if working_set:
+        line += (f" (counting the working-set solves as QP time: "
+                 f"{100 * (whole.sum() - qp.sum()) / qp.sum():.0f} %)")
+    print(line)
+
+
 def main():
     veh = physics.WING_BODY
     model = reentry.reentry_model(veh, heat_rate_limit=1.5e6)
@@ -90,34 +119,21 @@ def main():
         t = median_time(lambda: evaluate(spec, ev, grid, Reference(X, U, tf), 8, interior))
         print(f"  N={N}: one trial point (propagation and functions, no derivatives), 8 RK4 "
               f"substeps: {1e3 * t:.1f} ms (median of 20)")
+        trial = evaluate(spec, ev, grid, Reference(X, U, tf), 8, interior)
+        t = median_time(lambda: linearize(spec, ev, grid, Reference(X, U, tf), 8, interior,
+                                          evaluated=trial))
+        print(f"  N={N}: linearization of an evaluated trial point (its propagation reused), "
+              f"8 RK4 substeps: {1e3 * t:.1f} ms (median of 20)")
     for N in (100, 200):
         clear_cache()
         first = solve(model, nodes=N, guess=guess, max_iterations=2, substeps=8,
                       grid_continuation=False)  # compiles
-        sol = solve(model, nodes=N, guess=guess, max_iterations=15, substeps=8,
-                    grid_continuation=False)
-        h = sol.history
-        clarabel = np.array([r.t_solver - r.t_active_set for r in h])
-        qp = np.array([r.t_solver for r in h])
-        whole = np.array([r.t_iteration for r in h])
         print(f"  N={N}: first solve compile (DPP canonicalization + first Clarabel call) "
               f"{first.timing['compile_s']:.2f} s")
-        print(f"  N={N}: per iteration (median of {len(h)}): whole iteration "
-              f"{1e3 * np.median(whole):.1f} ms = Clarabel calls (setup and solve) "
-              f"{1e3 * np.median(clarabel):.1f} ms + outside them "
-              f"{1e3 * np.median(whole - clarabel):.1f} ms, of which discretization "
-              f"{1e3 * np.median([r.t_discretize for r in h]):.1f} ms, CVXPY "
-              f"{1e3 * np.median([r.t_cvxpy for r in h]):.1f} ms, working-set QP solves "
-              f"{1e3 * np.median([r.t_active_set for r in h]):.1f} ms")
-        # an iteration whose QPs were all solved by the working set has no Clarabel time
-        with np.errstate(divide="ignore"):
-            per_it = (whole - clarabel) / clarabel
-        print(f"  N={N}: time outside Clarabel / Clarabel's own time: median "
-              f"{100 * np.median(per_it):.0f} % ({int(np.sum(clarabel == 0))} iterations "
-              f"without a Clarabel call), whole solve "
-              f"{100 * (whole.sum() - clarabel.sum()) / clarabel.sum():.0f} % "
-              f"(counting the working-set solves as QP time: "
-              f"{100 * (whole.sum() - qp.sum()) / qp.sum():.0f} %)")
+        for working_set in (True, False):
+            sol = solve(model, nodes=N, guess=guess, max_iterations=15, substeps=8,
+                        grid_continuation=False, qp_working_set=working_set)
+            per_iteration_split(sol, N, working_set)
         if N == 100:
             kkt_factorization_times(model, guess, N)
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,

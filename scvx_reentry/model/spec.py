@@ -38,6 +38,14 @@ class Namespace:
     def __init__(self, data: Mapping[str, Any]):
         object.__setattr__(self, "_data", dict(data))
 
+    @classmethod
+    def of(cls, names, values) -> "Namespace":
+        """``Namespace(dict(zip(names, values)))`` without the copy (the hot path of the
+        function evaluations)."""
+        ns = object.__new__(cls)
+        object.__setattr__(ns, "_data", dict(zip(names, values)))
+        return ns
+
     def __getattr__(self, name: str) -> Any:
         try:
             return self._data[name]

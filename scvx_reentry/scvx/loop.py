@@ -231,7 +231,8 @@ class _Loop:
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
                                                     chol, bounds))
-                res = self._solve_subproblem(settings, hot_start=opts.qp_hot_start)
+                res = self._solve_subproblem(settings,
+                                             hot_start=opts.qp_hot_start and opts.qp_working_set)
                 if res.status is SubproblemStatus.FAILED:
                     failures += 1
                     self._say(f"{it:4d}  subproblem failed ({res.message}); radius "
@@ -264,7 +265,7 @@ class _Loop:
                         break
                     c_used = c_used + lin_j.disc.defect / sc.x_scale + res_j.nu
                     sub.set_parameters({"c": c_used})
-                    res_j = self._solve_subproblem(settings, correction=True)
+                    res_j = self._solve_subproblem(settings, correction=opts.qp_working_set)
                     solves += res_j.method == "clarabel"
                     t_kkt += res_j.active_set_time
                     t_solver += res_j.solve_time

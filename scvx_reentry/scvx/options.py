@@ -107,7 +107,14 @@ class Options:
         Solve each subproblem first by the working-set method of ``convex/active_set.py``
         started at the active set of the previous subproblem's solution (as SQP codes
         hot-start their QPs); Clarabel solves it when that method finds no point that
-        meets the QP's KKT conditions within its few working-set changes.
+        meets the QP's KKT conditions within its few working-set changes. Needs
+        ``qp_working_set``.
+    qp_working_set : bool
+        Use the working-set method at all: for the second-order corrections (from the
+        active set of the step they correct) and, with ``qp_hot_start``, for every
+        subproblem. It only saves time: an answer it returns meets the QP's KKT
+        conditions, as Clarabel's does. False: Clarabel solves every QP (what
+        benchmarks/bench_engine.py compares the engine's overhead with).
     backtracking : int
         When the (corrected) step fails the ratio test, try up to this many shorter steps
         ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized
@@ -191,6 +198,7 @@ class Options:
     second_order_correction: int = 4
     correction_progress: float = 0.3
     qp_hot_start: bool = True
+    qp_working_set: bool = True
     backtracking: int = 2
     stall_iterations: int = 15
     stall_decrease: float = 0.02

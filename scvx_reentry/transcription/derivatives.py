@@ -33,6 +33,7 @@ class FunctionEvaluator:
         self.params = dict(params)
         self._p = Namespace(self.params)
         self.n, self.m = spec.n, spec.m
+        self._names = (spec.state_names, tuple(v.name for v in spec.controls))
 
     # --- helpers --------------------------------------------------------------------
     def _perturbed(self, X: np.ndarray, U: np.ndarray):
@@ -49,8 +50,7 @@ class FunctionEvaluator:
         return Xc, Uc
 
     def _call(self, fun: Callable, X, U):
-        s = Namespace({v.name: X[i] for i, v in enumerate(self.spec.states)})
-        c = Namespace({v.name: U[i] for i, v in enumerate(self.spec.controls)})
+        s, c = Namespace.of(self._names[0], X), Namespace.of(self._names[1], U)
         with np.errstate(all="ignore"):
             return fun(s, c, self._p)
 

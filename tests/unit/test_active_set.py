@@ -209,3 +209,15 @@ def test_two_violated_bounds_of_one_variable_enter_one_at_a_time():
     np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
     assert moved.x[0] == pytest.approx(1.8, abs=1e-9)
     np.testing.assert_array_equal(act.active, [1 + n])  # the 1.8 bound, not the 2
+
+
+def test_without_the_working_set_clarabel_solves_every_qp_to_the_same_answer():
+    spec = brachistochrone().freeze()
+    default = sr.solve(spec, nodes=21)
+    plain = sr.solve(spec, nodes=21, qp_working_set=False)
+    assert default.status is plain.status is sr.Status.CONVERGED
+    assert any(r.t_active_set > 0 for r in default.history)
+    assert all(r.t_active_set == 0 for r in plain.history)
+    # every QP went to Clarabel: one solve per subproblem and per correction
+    assert sum(r.solves for r in plain.history) > sum(r.solves for r in default.history)
+    assert plain.objective == pytest.approx(default.objective, rel=1e-6)
