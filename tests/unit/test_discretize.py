@@ -226,14 +226,20 @@ def pendulum_cart_model() -> sr.Model:
     return m
 
 
-def test_nonlinear_defect_is_propagation_minus_next_node():
+def pendulum_point(N: int, seed: int):
+    """The nonlinear model's evaluator and a random reference ``(X (N, 3), U (N, 1))``."""
     spec = pendulum_cart_model().freeze()
     ev = FunctionEvaluator(spec, dict(spec.parameters))
-    N = 9
-    tau = np.linspace(0.0, 1.0, N)
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     X = np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-1, 1, N), rng.uniform(1, 2, N)])
     U = rng.uniform(-1, 1, (N, 1))
+    return ev, X, U
+
+
+def test_nonlinear_defect_is_propagation_minus_next_node():
+    N = 9
+    tau = np.linspace(0.0, 1.0, N)
+    ev, X, U = pendulum_point(N, 3)
     tf = 1.7
     disc = discretize(ev, tau, X, U, tf, 40)
     np.testing.assert_array_equal(disc.defect, disc.x_prop - X[1:])
@@ -256,13 +262,9 @@ def test_nonlinear_defect_is_propagation_minus_next_node():
 
 def test_nonlinear_jacobians_match_finite_difference_of_propagation():
     # A_k, Bm_k, Bp_k, S_k are the derivatives of the (RK4) flow map of each interval
-    spec = pendulum_cart_model().freeze()
-    ev = FunctionEvaluator(spec, dict(spec.parameters))
     N = 5
     tau = np.linspace(0.0, 1.0, N)
-    rng = np.random.default_rng(4)
-    X = np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-1, 1, N), rng.uniform(1, 2, N)])
-    U = rng.uniform(-1, 1, (N, 1))
+    ev, X, U = pendulum_point(N, 4)
     tf, sub = 1.7, 20
     disc = discretize(ev, tau, X, U, tf, sub)
     h = 1e-6
@@ -326,13 +328,9 @@ def augmented_rk4(ev, tau, X, U, tf, substeps, interior):
 
 @pytest.mark.parametrize("substeps, interior", [(8, [1, 2, 3, 4, 5, 6, 7]), (5, [2, 4]), (3, [])])
 def test_stage_batched_discretization_equals_augmented_rk4(substeps, interior):
-    spec = pendulum_cart_model().freeze()
-    ev = FunctionEvaluator(spec, dict(spec.parameters))
     N = 11
     tau = np.sort(np.concatenate([[0.0, 1.0], np.random.default_rng(5).uniform(0, 1, N - 2)]))
-    rng = np.random.default_rng(6)
-    X = np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-1, 1, N), rng.uniform(1, 2, N)])
-    U = rng.uniform(-1, 1, (N, 1))
+    ev, X, U = pendulum_point(N, 6)
     tf = 1.7
     disc = discretize(ev, tau, X, U, tf, substeps, interior)
     y, saved = augmented_rk4(ev, tau, X, U, tf, substeps, interior)
@@ -352,13 +350,9 @@ def test_stage_batched_discretization_equals_augmented_rk4(substeps, interior):
 def test_discretize_reuses_only_the_propagation_of_its_own_reference():
     from scvx_reentry.transcription.discretize import propagate_stages
 
-    spec = pendulum_cart_model().freeze()
-    ev = FunctionEvaluator(spec, dict(spec.parameters))
     N = 7
     tau = np.linspace(0.0, 1.0, N)
-    rng = np.random.default_rng(8)
-    X = np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-1, 1, N), rng.uniform(1, 2, N)])
-    U = rng.uniform(-1, 1, (N, 1))
+    ev, X, U = pendulum_point(N, 8)
     fresh = discretize(ev, tau, X, U, 1.7, 6, [2, 4])
     own = discretize(ev, tau, X, U, 1.7, 6, [2, 4],
                      propagation=propagate_stages(ev, tau, X, U, 1.7, 6))
