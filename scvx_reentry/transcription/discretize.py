@@ -82,7 +82,7 @@ def interior_steps(substeps: int, points: int) -> list[int]:
     return [j for j in js if 0 < j < substeps]
 
 
-#: RK4 stage positions inside a substep (fractions of it) and weights
+#: RK4 stage positions inside a substep (fractions of it)
 _NODES = np.array([0.0, 0.5, 0.5, 1.0])
 
 
@@ -112,10 +112,11 @@ class Propagation:
         """States at the start of the substeps ``interior``: (K, P, n)."""
         return np.moveaxis(self.x_stage[list(interior), 0], 0, 1)
 
-    def matches(self, X: np.ndarray, U: np.ndarray, tf: float) -> bool:
-        """Whether this is the propagation of the reference ``(X, U, tf)``."""
-        return (float(tf) == self.tf and np.array_equal(X, self.X)
-                and np.array_equal(U, self.U))
+    def matches(self, X: np.ndarray, U: np.ndarray, tf: float, substeps: int) -> bool:
+        """Whether this is the propagation of the reference ``(X, U, tf)`` with
+        ``substeps`` RK4 steps per interval."""
+        return (self.x_stage.shape[0] == substeps and float(tf) == self.tf
+                and np.array_equal(X, self.X) and np.array_equal(U, self.U))
 
 
 def _stage_fractions(substeps: int) -> np.ndarray:
@@ -190,7 +191,7 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     it, it is computed without integrating ``Psi`` stage by stage: the states are
     propagated first (:func:`propagate_stages`), the Jacobians evaluated at every stage of
     every substep of every interval in ONE call, and each substep's affine map
-    ``Psi -> M_j Psi + F_j`` built from them batched over all substeps and intervals;
+    ``Psi -> Psi + M_j Psi + F_j`` built from them batched over all substeps and intervals;
     only the product of the ``substeps`` maps of each interval is sequential.
 
     Parameters
@@ -215,7 +216,7 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     K, S = N - 1, substeps
     d = n + 2 * m + 1
     U0, U1 = U[:-1], U[1:]
-    if propagation is None or not propagation.matches(X, U, tf):
+    if propagation is None or not propagation.matches(X, U, tf, S):
         propagation = propagate_stages(ev, tau, X, U, tf, S)
     # stage-major (4, S, K, ...) so that every stage's slice is contiguous
     xs = np.moveaxis(propagation.x_stage, 1, 0)

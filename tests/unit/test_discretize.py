@@ -358,9 +358,10 @@ def test_discretize_reuses_only_the_propagation_of_its_own_reference():
                      propagation=propagate_stages(ev, tau, X, U, 1.7, 6))
     for name in ("A", "Bm", "Bp", "S", "c", "x_prop", "y_interior"):
         np.testing.assert_array_equal(getattr(own, name), getattr(fresh, name))
-    # a propagation of another reference (other U, other t_f) is not used
+    # a propagation of another reference (other U, other t_f, other substeps) is not used
     for other in (propagate_stages(ev, tau, X, U + 0.1, 1.7, 6),
-                  propagate_stages(ev, tau, X, U, 1.8, 6)):
+                  propagate_stages(ev, tau, X, U, 1.8, 6),
+                  propagate_stages(ev, tau, X, U, 1.7, 5)):
         d = discretize(ev, tau, X, U, 1.7, 6, [2, 4], propagation=other)
         np.testing.assert_array_equal(d.x_prop, fresh.x_prop)
         np.testing.assert_array_equal(d.A, fresh.A)
