@@ -107,6 +107,12 @@ def main():
         ev_cs = FunctionEvaluator(spec_cs, dict(spec.parameters))
         t_an = median_time(lambda: ev.dynamics_jacobian(xk, uk), 200)
         t_cs = median_time(lambda: ev_cs.dynamics_jacobian(xk, uk), 200)
+        t_f = median_time(lambda: ev.dynamics(xk, uk), 1000)
+        args = [*xk, *uk]
+        t_phys = median_time(lambda: physics.point_mass_3dof(*args, vehicle=veh), 1000)
+        print(f"  N={N}: dynamics alone at {N - 1} points (one RK4 stage of a propagation): "
+              f"{1e6 * t_f:.0f} us, of which the physics (physics.point_mass_3dof) "
+              f"{1e6 * t_phys:.0f} us (median of 1000)")
         print(f"  N={N}: dynamics with Jacobians at {N - 1} points: analytic "
               f"(physics.point_mass_3dof_jacobian) {1e3 * t_an:.2f} ms, complex step "
               f"{1e3 * t_cs:.2f} ms (median of 200)")
