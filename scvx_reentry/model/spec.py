@@ -229,10 +229,8 @@ class ProblemSpec:
 
         ``X`` has shape ``(n, ...)`` and ``U`` shape ``(m, ...)``.
         """
-        s = Namespace({v.name: X[i] for i, v in enumerate(self.states)})
-        c = Namespace({v.name: U[i] for i, v in enumerate(self.controls)})
-        p = Namespace(params)
-        return s, c, p
+        return (Namespace.of(self.state_names, X), Namespace.of(self.control_names, U),
+                Namespace(params))
 
     def merged_parameters(self, overrides: Mapping[str, float] | None) -> dict[str, float]:
         """Default parameter values updated with ``overrides`` (names checked)."""

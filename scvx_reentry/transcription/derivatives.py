@@ -33,7 +33,7 @@ class FunctionEvaluator:
         self.params = dict(params)
         self._p = Namespace(self.params)
         self.n, self.m = spec.n, spec.m
-        self._names = (spec.state_names, tuple(v.name for v in spec.controls))
+        self._names = (spec.state_names, spec.control_names)
 
     # --- helpers --------------------------------------------------------------------
     def _perturbed(self, X: np.ndarray, U: np.ndarray):
