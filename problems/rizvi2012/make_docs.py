@@ -825,6 +825,11 @@ def page_convergence(records, hdr) -> str:
            "subproblem re-solved with the candidate's linearization errors).",
            "- `ls`: 1, or the fraction (0.5, 0.25) of a rejected step that backtracking "
            "accepted instead.",
+           "- `f`: f when the step was accepted (or its radius kept) on its objective alone, "
+           "an f-type step (docs/algorithm.md, section 8): the objective fell by at least "
+           f"{opts.rho1:g} times the model's prediction while the summed scaled defects and "
+           f"violations stayed within {opts.theta_max:g} (or the reference's own); J may "
+           "have risen, and rho is then the objective's ratio.",
            "- `disc ms`, `solve ms`, `cvxpy ms`: time to linearize and discretize, inside "
            "Clarabel, and in CVXPY around it (the first row includes compilation).\n",
            "The plot shows, per iteration on log axes, |objective - final| / |final|, the "

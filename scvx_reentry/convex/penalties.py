@@ -8,7 +8,8 @@ virtual controls ``nu`` and buffers ``s``) use the SAME exact L1 penalty
 
 evaluated in scaled units, with one virtual-control weight per state (scvx/weights.py; a
 scalar weight is the same for every state). ``penalty`` is the numpy form, ``penalty_expression`` the
-CVXPY form of the same formula.
+CVXPY form of the same formula. With unit weights it is the infeasibility
+``theta`` (``infeasibility``) that the objective-first acceptance of the loop bounds.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ import numpy as np
 
 from ..transcription.discretize import interval_blocks
 
-__all__ = ["penalty", "penalty_expression", "nonlinear_cost", "linear_cost", "model_residuals"]
+__all__ = ["penalty", "penalty_expression", "nonlinear_cost", "linear_cost", "model_residuals",
+           "infeasibility", "model_cost_change"]
 
 
 def penalty(w_virtual, w_buffer: float, virtual: np.ndarray, buffers: np.ndarray) -> float:
@@ -38,16 +40,38 @@ def penalty_expression(w_virtual, w_buffer, virtual, buffers):
     return expr
 
 
+def _violation(lin) -> float:
+    """Sum of the positive parts of the scaled path-constraint sides, at the nodes and at
+    the points inside the intervals."""
+    viol = float(np.maximum(lin.g, 0.0).sum())
+    if lin.g_int is not None:
+        viol += float(np.maximum(lin.g_int, 0.0).sum())
+    return viol
+
+
 def nonlinear_cost(lin, x_scale: np.ndarray, w_virtual, w_buffer: float) -> float:
     """Penalized nonlinear cost ``J(z) = cost(z) + P(defect(z), max(0, g(z)))`` (scaled).
 
     ``lin`` is the :class:`~scvx_reentry.transcription.linearize.Linearization` at ``z``
     (its defects and constraint values are those of the nonlinear problem).
     """
-    viol = np.maximum(lin.g, 0.0).sum()
-    if lin.g_int is not None:
-        viol += np.maximum(lin.g_int, 0.0).sum()
-    return lin.cost + penalty(w_virtual, w_buffer, lin.disc.defect / x_scale, viol)
+    return lin.cost + penalty(w_virtual, w_buffer, lin.disc.defect / x_scale, _violation(lin))
+
+
+def infeasibility(lin, x_scale: np.ndarray) -> float:
+    """``theta(z) = P(defect(z), max(0, g(z)))`` with unit weights: the sum of the scaled
+    nonlinear defects' magnitudes and of the scaled path-constraint violations (nodes and
+    interval interiors) of the trajectory ``z`` whose linearization is ``lin``."""
+    return penalty(1.0, 1.0, lin.disc.defect / x_scale, _violation(lin))
+
+
+def model_cost_change(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray,
+                      tf_scale: float, quadratic: float = 0.0) -> float:
+    """Change of the cost (without the penalty) that the subproblem's model predicts for
+    the scaled step ``dz_hat (N, n+m)``, ``dtf_hat``: the linearized cost plus the
+    quasi-Newton term ``quadratic``."""
+    return (float(np.sum(lin_ref.cost_grad_z * z_scale * dz_hat))
+            + lin_ref.cost_grad_tf * tf_scale * dtf_hat + quadratic)
 
 
 def linear_cost(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray,
@@ -58,9 +82,9 @@ def linear_cost(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray
     ``dz_hat (N, n+m)`` and ``dtf_hat`` are the scaled changes from the reference;
     ``quadratic`` is the quasi-Newton term ``1/2 sum_k dw_k' B_k dw_k`` of the step.
     """
-    model = (lin_ref.cost + float(np.sum(lin_ref.cost_grad_z * z_scale * dz_hat))
-             + lin_ref.cost_grad_tf * tf_scale * dtf_hat)
-    return model + quadratic + penalty(w_virtual, w_buffer, nu, s)
+    return (lin_ref.cost + model_cost_change(lin_ref, dz_hat, dtf_hat, z_scale, tf_scale,
+                                             quadratic)
+            + penalty(w_virtual, w_buffer, nu, s))
 
 
 def model_residuals(lin_ref, dz_hat: np.ndarray, dtf_hat: float, z_scale: np.ndarray,

@@ -20,7 +20,10 @@ control problems and its convergence properties"), in the names of the code:
    ratio (same prediction) improves. This
    removes the second-order defects that otherwise make the exact penalty reject good
    steps near a solution (the Maratos effect).
-6. ``update_radius(rho)``: accept (``ref = cand``) or reject, and resize ``r``.
+6. Objective-first acceptance: a step still below ``rho1`` whose objective fell by at least
+   ``rho1`` times the model's prediction, with its infeasibility within
+   ``max(theta_ref, theta_max)``, takes the objective's ratio (an f-type step).
+7. ``update_radius(rho)``: accept (``ref = cand``) or reject, and resize ``r``.
 """
 
 from __future__ import annotations
@@ -34,7 +37,8 @@ from numpy.linalg import LinAlgError
 
 from ..convex.data import (iteration_values, scaled_bounds, scaled_dynamics, scaled_reference,
                            static_values)
-from ..convex.penalties import linear_cost, model_residuals, nonlinear_cost
+from ..convex.penalties import (infeasibility, linear_cost, model_cost_change, model_residuals,
+                                nonlinear_cost)
 from ..convex.subproblem import SubproblemResult, SubproblemStatus, get_subproblem
 from ..errors import ModelTypeError, OptionsError
 from ..model.builder import Model
@@ -52,7 +56,8 @@ from .curvature import BlockBFGS, cost_gradient_blocks, initial_block
 from .diagnostics import feasibility_report, nonfinite_location
 from .options import Options
 from .status import Status
-from .trust_region import another_correction, ratio, round_off, update_radius
+from .trust_region import (Filter, another_correction, objective_ratio, ratio, round_off,
+                           update_radius)
 from .weights import adapted_weights
 
 __all__ = ["solve"]
@@ -179,6 +184,7 @@ class _Loop:
         self.infeasible_measure: tuple[float, float] | None = None
         self.resets = 0  # trust-region resets so far
         self.pinned = 0  # accepted steps in a row at radius_min
+        self.filter = Filter()  # the points f-type steps left (trust_region.Filter)
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, initial_block(spec.n, spec.m, opts.hessian_initial,
@@ -294,6 +300,22 @@ class _Loop:
                                abs(dtf) / radius) if not bad else 1.0
                 predicted = J_ref - L
                 step_length = 1.0
+                # objective-first acceptance: a step whose objective gain is real but whose
+                # second-order defects the exact penalty counts (trust_region.objective_ratio)
+                f_type = False
+                if not bad and rho < opts.rho1 and step > opts.tol_step:
+                    # the model's decrease of the cost alone, for the step taken
+                    Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
+                    predicted_cost = -model_cost_change(lin, dZ, dtf, sc.z_scale, sc.tf_scale,
+                                                        0.5 * float(np.sum(Cs ** 2)))
+                    theta_c, theta_ref = (infeasibility(lin_c, sc.x_scale),
+                                          infeasibility(lin, sc.x_scale))
+                    rho_f = objective_ratio(lin.cost - lin_c.cost, predicted_cost, lin.cost,
+                                            theta_c, theta_ref, opts)
+                    if (rho_f is not None and rho_f > rho
+                            and self.filter.acceptable(theta_c, lin_c.cost)):
+                        rho, f_type = rho_f, True
+                        self.filter.add(theta_ref, lin.cost)
                 if not bad and rho < opts.rho0 and step > opts.tol_step:
                     # backtracking along the step before shrinking the trust region
                     Xh_r, Uh_r, tfh_r = scaled_reference(sc, self.ref)
@@ -341,7 +363,7 @@ class _Loop:
                     radius=radius, accepted=accepted, subproblem=res.status.value,
                     t_discretize=t_disc, t_solver=t_solver, t_cvxpy=t_cvxpy,
                     solver_iterations=res.iterations, corrected=corrected,
-                    step_length=step_length, solves=solves, t_active_set=t_kkt,
+                    step_length=step_length, f_type=f_type, solves=solves, t_active_set=t_kkt,
                     t_iteration=time.perf_counter() - t_it, nodes=self.grid.N)
                 self.history.append(rec)
                 self._say(format_row(rec))

@@ -103,6 +103,20 @@ class Options:
         raised the ratio a little and cost a Clarabel solve: with 0 (every gain
         continues) the waverider at 5 MW/m^2 took 13.5 s to be declared INFEASIBLE, with
         0.3 it takes 4.8 s. In [0, 1).
+    theta_max : float
+        Objective-first acceptance (f-type steps, docs/algorithm.md section 8): a step
+        that the ratio test rejects or accepts with ``rho < rho1`` is accepted with the
+        ratio ``min(df / dq, 1)`` of its objective instead, when the model predicts an
+        objective decrease ``dq > 0``, the nonlinear objective falls by ``df >= rho1 * dq``,
+        and the candidate's infeasibility ``theta`` (sum of the scaled defects and path
+        violations, ``convex.penalties.infeasibility``) stays within ``max(theta_ref,
+        theta_max)``. The exact penalty counts each step's second-order defects, which the
+        next linearization removes; this keeps such steps from collapsing the trust
+        region; a filter of the points such steps left keeps them from cycling
+        (``scvx.trust_region.Filter``). On 24 seeded guesses of three seed cases
+        (``python -m problems.rizvi2012.robustness --cases WB_1.5 WR_inf WR_7.5 --guesses
+        8``) it cut the iterations from 2653 to 2278, every run at its case's best
+        crossrange; without the bound one wing-body run ended INFEASIBLE. 0 disables it.
     qp_hot_start : bool
         Solve each subproblem first by the working-set method of ``convex/active_set.py``
         started at the active set of the previous subproblem's solution (as SQP codes
@@ -197,6 +211,7 @@ class Options:
     tol_defect: float = 1e-6
     second_order_correction: int = 4
     correction_progress: float = 0.3
+    theta_max: float = 0.1
     qp_hot_start: bool = True
     qp_working_set: bool = True
     backtracking: int = 2
@@ -233,6 +248,9 @@ class Options:
         need(isinstance(self.correction_progress, (int, float))
              and 0 <= self.correction_progress < 1, "correction_progress",
              "must be a number in [0, 1)", "e.g. 0.3, or 0 to continue on any gain")
+        need(isinstance(self.theta_max, (int, float)) and math.isfinite(self.theta_max)
+             and self.theta_max >= 0, "theta_max", "must be a finite number >= 0",
+             "e.g. 0.1, or 0 to disable the objective-first acceptance")
         need(isinstance(self.weight_margin, (int, float)) and math.isfinite(self.weight_margin)
              and self.weight_margin > 1, "weight_margin", "must be a finite number > 1",
              "e.g. 3.0")

@@ -12,13 +12,19 @@ in radius units) rather than from ``r``: a step well inside the trust region tha
 ratio test rejects would otherwise need several halvings before the radius binds at all
 (Nocedal & Wright, Numerical Optimization, Algorithm 4.1 and section 4.1). The radius
 grows only when the step reached the trust-region boundary.
+
+A step that this test rejects, or accepts with ``rho < rho1``, gets a second chance on its
+objective alone (``objective_ratio``): the f-type steps of filter methods (Fletcher &
+Leyffer 2002; Waechter & Biegler 2006), with the infeasibility bounded by ``theta_max`` and
+a ``Filter`` of the points such steps left, which keeps them from cycling.
 """
 
 from __future__ import annotations
 
 from .options import Options
 
-__all__ = ["ratio", "update_radius", "round_off", "another_correction"]
+__all__ = ["ratio", "update_radius", "round_off", "another_correction", "objective_ratio",
+           "Filter"]
 
 
 def round_off(reference_cost: float) -> float:
@@ -67,3 +73,51 @@ def another_correction(rho: float, rho_corrected: float, progress: float) -> boo
     progress * (1 - rho)`` (``Options.correction_progress``); below ``rho = -1`` (a step
     the model got badly wrong, or non-finite) any gain continues."""
     return rho <= -1.0 or rho_corrected - rho >= progress * (1.0 - rho)
+
+
+def objective_ratio(actual: float, predicted: float, reference_cost: float, theta: float,
+                    theta_ref: float, opts: Options) -> float | None:
+    """Ratio of a step judged on its objective alone (an f-type step), or None.
+
+    ``actual`` and ``predicted`` are the decreases of the cost without the penalty (the
+    nonlinear one, and the model's: linearized cost plus quasi-Newton term) from the
+    reference's cost ``reference_cost``, ``theta`` and
+    ``theta_ref`` the infeasibility (``convex.penalties.infeasibility``) of the candidate
+    and of the reference. The step qualifies when the model predicts a decrease of the
+    objective (``predicted`` above round-off), the objective falls by at least ``rho1``
+    times it, and the candidate's infeasibility stays within
+    ``max(theta_ref, opts.theta_max)``; its ratio is then ``min(actual / predicted, 1)``.
+    ``opts.theta_max = 0`` turns the test off.
+
+    Why: with an exact L1 penalty, a step of radius ``r`` leaves defects of order ``r^2``
+    whose penalty can outweigh a real gain of the objective; the next linearization removes
+    them to the next order. Accepting such a step while the infeasibility stays bounded
+    keeps the trust region from collapsing onto the steps whose defects the penalty
+    tolerates (the Maratos effect that the second-order corrections only partly remove).
+    """
+    if opts.theta_max <= 0 or predicted <= round_off(reference_cost):
+        return None
+    if actual < opts.rho1 * predicted or theta > max(theta_ref, opts.theta_max):
+        return None
+    return min(actual / predicted, 1.0)
+
+
+class Filter:
+    """The points ``(theta_j, f_j)`` (infeasibility, cost) from which an f-type step was
+    taken. Another f-type step must reach a point that none of them dominates:
+    ``theta <= (1 - GAMMA) theta_j`` or ``f <= f_j - GAMMA theta_j`` for every entry (the
+    filter of Fletcher & Leyffer 2002, with IPOPT's margin). Without it, f-type steps that
+    trade infeasibility for objective and the penalty steps that trade it back can cycle:
+    the stalling brachistochrone of docs/troubleshooting.md did, to MAX_ITERATIONS."""
+
+    GAMMA = 1e-5
+
+    def __init__(self):
+        self.entries: list[tuple[float, float]] = []
+
+    def acceptable(self, theta: float, f: float) -> bool:
+        g = self.GAMMA
+        return all(theta <= (1.0 - g) * t or f <= c - g * t for t, c in self.entries)
+
+    def add(self, theta: float, f: float) -> None:
+        self.entries.append((theta, f))

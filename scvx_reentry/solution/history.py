@@ -51,6 +51,10 @@ class IterationRecord:
     step_length : float
         Fraction of the subproblem's step taken: 1, or the backtracking factor (0.5,
         0.25, ...) when the full step failed the ratio test and a shorter one passed.
+    f_type : bool
+        Whether the step was accepted, or its radius kept, on its objective alone (an
+        f-type step, ``Options.theta_max``): the penalized cost ``J`` may have risen, and
+        ``rho`` is then the ratio of the objective's actual to predicted decrease.
     t_active_set : float
         Part of ``t_solver`` spent in working-set attempts (KKT factorizations and solves,
         not Clarabel), whether they solved the correction or handed it to Clarabel.
@@ -86,6 +90,7 @@ class IterationRecord:
     solver_iterations: int
     corrected: bool = False
     step_length: float = 1.0
+    f_type: bool = False
     solves: int = 1
     t_active_set: float = 0.0
     t_iteration: float = 0.0
@@ -110,6 +115,7 @@ COLUMNS = (
     ("acc", 3, lambda r: "yes" if r.accepted else " no"),
     ("soc", 3, lambda r: "yes" if r.corrected else "  -"),
     ("ls", 4, lambda r: "   1" if r.step_length == 1.0 else f"{r.step_length:4.2f}"[-4:]),
+    ("f", 1, lambda r: "f" if r.f_type else "-"),
     ("disc ms", 7, lambda r: f"{1e3 * r.t_discretize:7.1f}"),
     ("solve ms", 8, lambda r: f"{1e3 * r.t_solver:8.1f}"),
     ("cvxpy ms", 8, lambda r: f"{1e3 * r.t_cvxpy:8.1f}"),

@@ -123,6 +123,17 @@ def test_nz_max_on_a_finer_grid(solved200, name):
     assert solved200[name][3]["nzmax_g"] == pytest.approx(TABLE3[name]["nzmax_g"], rel=0.03)
 
 
+def test_waverider_takes_f_type_steps(solved):
+    """The waverider without a heat limit meets steps whose objective gain is real but
+    whose second-order defects the exact penalty counts (Options.theta_max): they are
+    accepted on the objective's ratio (>= rho1), some with the penalized cost risen."""
+    sol = solved["WR_inf"][1]
+    f = [r for r in sol.history if r.f_type]
+    assert f, "no f-type step"
+    assert all(r.accepted and r.rho >= sr.Options().rho1 for r in f)
+    assert any(r.actual < 0 for r in f)
+
+
 def test_waverider_at_5_MW_is_infeasible_with_the_reason():
     # IPOPT (tests/reference, --min-peak): the waverider cannot fly this entry below a peak
     # heat rate of 6.74 MW/m^2, so 5.0 MW/m^2 must end INFEASIBLE, naming the heat limit

@@ -117,6 +117,8 @@ def test_ratio_round_off_threshold_scales_with_reference_cost():
     (dict(shrink=1.0), "shrink.*factor > 1"),
     (dict(trust_region_norm="1"), "trust_region_norm"),
     (dict(clarabel=[("max_iter", 10)]), "clarabel.*mapping"),
+    (dict(theta_max=-0.1), "theta_max.*>= 0"),
+    (dict(theta_max=math.inf), "theta_max.*finite"),
 ])
 def test_invalid_options_raise(kwargs, match):
     with pytest.raises(OptionsError, match=match):
@@ -225,3 +227,57 @@ def test_another_correction_needs_progress_on_the_gap(rho, rho_c, progress, expe
     from scvx_reentry.scvx.trust_region import another_correction
 
     assert another_correction(rho, rho_c, progress) is expected
+
+
+# --- objective-first acceptance (f-type steps) --------------------------------------------
+@pytest.mark.parametrize("actual, predicted, theta, theta_ref, theta_max, expected", [
+    (0.3, 0.2, 0.05, 1e-4, 0.1, 1.0),     # objective beats the model: ratio capped at 1
+    (0.1, 0.2, 0.05, 1e-4, 0.1, 0.5),     # half the predicted objective gain
+    (0.04, 0.2, 0.05, 1e-4, 0.1, None),   # below rho1 = 0.25 of the prediction
+    (0.3, 0.2, 0.2, 1e-4, 0.1, None),     # infeasibility above theta_max
+    (0.3, 0.2, 0.2, 0.5, 0.1, 1.0),       # ... but within the reference's own
+    (0.3, -0.2, 0.05, 1e-4, 0.1, None),   # the model predicts no objective decrease
+    (0.3, 1e-12, 0.05, 1e-4, 0.1, None),  # ... or one within round-off
+    (0.3, 0.2, 0.05, 1e-4, 0.0, None),    # theta_max = 0: off
+])
+def test_objective_ratio(actual, predicted, theta, theta_ref, theta_max, expected):
+    from scvx_reentry.scvx.trust_region import objective_ratio
+
+    got = objective_ratio(actual, predicted, -2.5, theta, theta_ref,
+                          Options(theta_max=theta_max))
+    assert got == (None if expected is None else pytest.approx(expected))
+
+
+def test_infeasibility_is_the_penalty_with_unit_weights():
+    """theta = P(defect / x_scale, violations) with unit weights, so the penalized cost is
+    cost + w theta when every weight is w."""
+    from types import SimpleNamespace
+
+    from scvx_reentry.convex.penalties import infeasibility, nonlinear_cost
+
+    rng = np.random.default_rng(3)
+    x_scale = np.array([2.0, 0.5, 10.0])
+    lin = SimpleNamespace(cost=-1.25, disc=SimpleNamespace(defect=rng.normal(size=(7, 3))),
+                          g=rng.normal(size=(2, 8)), g_int=rng.normal(size=(2, 7, 3)))
+    theta = (np.abs(lin.disc.defect / x_scale).sum() + np.maximum(lin.g, 0).sum()
+             + np.maximum(lin.g_int, 0).sum())
+    assert infeasibility(lin, x_scale) == pytest.approx(theta, rel=1e-14)
+    assert nonlinear_cost(lin, x_scale, 30.0, 30.0) == pytest.approx(-1.25 + 30.0 * theta,
+                                                                    rel=1e-14)
+    lin.g_int = None  # no interior points
+    assert infeasibility(lin, x_scale) == pytest.approx(
+        np.abs(lin.disc.defect / x_scale).sum() + np.maximum(lin.g, 0).sum(), rel=1e-14)
+
+
+def test_filter_refuses_points_that_an_entry_dominates():
+    from scvx_reentry.scvx.trust_region import Filter
+
+    flt = Filter()
+    assert flt.acceptable(1.0, 5.0)  # empty
+    flt.add(0.01, -2.0)
+    assert flt.acceptable(0.02, -2.1)       # more infeasible, lower cost
+    assert flt.acceptable(0.005, -1.0)      # higher cost, less infeasible
+    assert not flt.acceptable(0.01, -2.0)   # the entry itself (a cycle back to it)
+    assert not flt.acceptable(0.02, -1.9)   # worse in both
+    flt.add(0.03, -2.5)
+    assert not flt.acceptable(0.04, -2.4)   # dominated by the second entry
