@@ -301,9 +301,10 @@ class _Loop:
                 predicted = J_ref - L
                 step_length = 1.0
                 # objective-first acceptance: a step whose objective gain is real but whose
-                # second-order defects the exact penalty counts (trust_region.objective_ratio)
+                # second-order defects the exact penalty counts (trust_region.objective_ratio);
+                # only with the quasi-Newton model, whose steps minimize it
                 f_type = False
-                if not bad and rho < opts.rho1 and step > opts.tol_step:
+                if opts.quasi_newton and not bad and rho < opts.rho1 and step > opts.tol_step:
                     # the model's decrease of the cost alone, for the step taken
                     Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
                     predicted_cost = -model_cost_change(lin, dZ, dtf, sc.z_scale, sc.tf_scale,

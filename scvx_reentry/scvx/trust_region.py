@@ -108,7 +108,8 @@ class Filter:
     ``theta <= (1 - GAMMA) theta_j`` or ``f <= f_j - GAMMA theta_j`` for every entry (the
     filter of Fletcher & Leyffer 2002, with IPOPT's margin). Without it, f-type steps that
     trade infeasibility for objective and the penalty steps that trade it back can cycle:
-    the stalling brachistochrone of docs/troubleshooting.md did, to MAX_ITERATIONS."""
+    the stalling brachistochrone of docs/troubleshooting.md (the linear model, when f-type
+    steps were also taken with it) repeated a cycle of 12 iterations to MAX_ITERATIONS."""
 
     GAMMA = 1e-5
 
