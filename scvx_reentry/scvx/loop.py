@@ -20,9 +20,10 @@ control problems and its convergence properties"), in the names of the code:
    ratio (same prediction) improves. This
    removes the second-order defects that otherwise make the exact penalty reject good
    steps near a solution (the Maratos effect).
-6. Objective-first acceptance: a step still below ``rho1`` whose objective fell by at least
-   ``rho1`` times the model's prediction, with its infeasibility within
-   ``max(theta_ref, theta_max)``, takes the objective's ratio (an f-type step).
+6. Objective-first acceptance (with the quasi-Newton model): a step still below ``rho1``
+   whose objective fell by at least ``rho1`` times the model's prediction, with its
+   infeasibility within ``max(theta_ref, theta_max)`` and not dominated by a point an
+   earlier such step left, takes the objective's ratio (an f-type step).
 7. ``update_radius(rho)``: accept (``ref = cand``) or reject, and resize ``r``.
 """
 

@@ -117,8 +117,10 @@ class Filter:
         self.entries: list[tuple[float, float]] = []
 
     def acceptable(self, theta: float, f: float) -> bool:
+        """Whether no entry dominates the point ``(theta, f)`` (scaled units)."""
         g = self.GAMMA
         return all(theta <= (1.0 - g) * t or f <= c - g * t for t, c in self.entries)
 
     def add(self, theta: float, f: float) -> None:
+        """Add the starting point ``(theta, f)`` of an f-type step."""
         self.entries.append((theta, f))
