@@ -155,6 +155,13 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
                    message=f"{sol.message} (grid continuation: {steps})")
 
 
+def _model_quadratic(chol: np.ndarray, dZ: np.ndarray, dtf: float, n: int) -> float:
+    """The quasi-Newton term ``1/2 sum_k ||C_k' dw_k||^2`` of the scaled step ``dZ``,
+    ``dtf`` (``chol`` the ``(K, d, d)`` factors of the blocks)."""
+    Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, n))
+    return 0.5 * float(np.sum(Cs ** 2))
+
+
 def _buffers(res) -> np.ndarray:
     """All buffers of a subproblem solution, nodes and interval interiors, flattened."""
     return np.concatenate([res.s.ravel(), res.s_int.ravel()])
@@ -253,11 +260,10 @@ class _Loop:
                 failures = 0
                 last = res
                 cand, lin_c, bad, J_c, dZ, dtf, step, t_disc = self._candidate(res)
-                Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
+                quadratic = _model_quadratic(chol, dZ, dtf, spec.n)
                 nu_m, s_m = model_residuals(lin, dZ, dtf, sc.z_scale, sc.tf_scale)
                 L = linear_cost(lin, dZ, dtf, sc.z_scale, sc.tf_scale, nu_m, s_m,
-                                self.w_state, self.w_buffer,
-                                quadratic=0.5 * float(np.sum(Cs ** 2)))
+                                self.w_state, self.w_buffer, quadratic=quadratic)
                 rho = -np.inf if bad else ratio(J_ref - J_c, J_ref - L, J_ref)
                 t_solver, t_cvxpy = res.solve_time, max(res.wall_time - res.solve_time, 0.0)
                 corrected = False
@@ -306,10 +312,12 @@ class _Loop:
                 # only with the quasi-Newton model, whose steps minimize it
                 f_type = False
                 if opts.quasi_newton and not bad and rho < opts.rho1 and step > opts.tol_step:
-                    # the model's decrease of the cost alone, for the step taken
-                    Cs = np.einsum("kji,kj->ki", chol, interval_blocks(dZ, dtf, spec.n))
+                    # the model's decrease of the cost alone, for the step taken (a
+                    # correction changed the step)
+                    if corrected:
+                        quadratic = _model_quadratic(chol, dZ, dtf, spec.n)
                     predicted_cost = -model_cost_change(lin, dZ, dtf, sc.z_scale, sc.tf_scale,
-                                                        0.5 * float(np.sum(Cs ** 2)))
+                                                        quadratic)
                     theta_c, theta_ref = (infeasibility(lin_c, sc.x_scale),
                                           infeasibility(lin, sc.x_scale))
                     rho_f = objective_ratio(lin.cost - lin_c.cost, predicted_cost, lin.cost,
