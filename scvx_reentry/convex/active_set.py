@@ -12,8 +12,8 @@ factorized once and each correction costs a few triangular solves instead of an
 interior-point solve (about 25 factorizations). When the active set does change (in the
 seed study, usually by one or two bounds of the trust-region box), a primal working-set
 method (Nocedal & Wright, Numerical Optimization, Algorithm 16.3, here adding many
-violated inequalities at once, those that share no variable, or dropping every negative
-multiplier at once) moves to the new one with a few more factorizations. This is
+violated inequalities at once, those that share no variable, or dropping the most
+negative multiplier) moves to the new one with a few more factorizations. This is
 the second-order correction of SQP methods, which starts from the working set of the step
 it corrects (ibid., section 18.3). A result is used only if it meets the KKT conditions
 of the full QP (primal feasibility, multipliers of the active inequalities >= 0), so it is
@@ -115,7 +115,7 @@ class ActiveSetQP:
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
     the set does not change), adds the inequalities the new point violates (of those on
     the same variables, the most violated: :meth:`_separable`) or else drops
-    every active inequality with a negative multiplier, for at most ``MAX_CHANGES``
+    the active inequality with the most negative multiplier, for at most ``MAX_CHANGES``
     changes (none when more than ``MAX_MOVES`` inequalities would have to move). The
     answer is returned only when it meets the KKT conditions of the full QP (equality
     rows to ``TOL_EQ``, inequalities to ``TOL``, multipliers >= ``-TOL_DUAL``), so it is
@@ -151,7 +151,7 @@ class ActiveSetQP:
     # over-determines the new point gives a least-squares answer: refused here)
     TOL_DUAL = 1e-8  # of the multipliers' sign, relative to 1 + max|y|
     REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
-    MAX_CHANGES = 10  # working-set changes per solve before giving up
+    MAX_CHANGES = 30  # working-set changes per solve before giving up
     MAX_MOVES = 60  # give up at once when more inequalities must enter or leave
     refusal = ""  # why the last solve returned None (empty after a success)
 
@@ -290,8 +290,10 @@ class ActiveSetQP:
             active = self.active
             if violated.size:
                 active = np.concatenate([active, self._separable(violated, slack, b)])
-            else:  # every active inequality with a negative multiplier leaves at once
-                active = active[~negative]
+            else:  # the most negative multiplier's inequality leaves (one at a time:
+                # dropping all at once sent heat-limited N = 200 points outside
+                # thousands of rows, and Clarabel solved 11 of 17 corrections)
+                active = np.delete(active, int(np.argmin(ya)))
             if self.zero + active.size >= self.n:
                 self.refusal = f"a vertex after {change + 1} changes"
                 return None  # a vertex or over-determined: Clarabel's job
