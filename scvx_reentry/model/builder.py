@@ -713,23 +713,19 @@ def _numeric(val, item: str, expected: str) -> np.ndarray:
 
 def check_dynamics_output(out, spec: ProblemSpec, K: int, item: str = "dynamics") -> np.ndarray:
     """Validate a dynamics return value and stack it into an array of shape ``(n, K)``."""
+    names = spec.state_names
+    if type(out) is dict and len(out) == len(names):
+        # fast path of the SCvx loop: every state, real arrays (K,)
+        try:
+            F = np.array([out[k] for k in names])
+        except (KeyError, ValueError, TypeError):
+            F = None  # the checks below name the item and the rule
+        if F is not None and F.dtype.kind in "fiu" and F.shape == (len(names), K):
+            return F.astype(float, copy=False)
     if not isinstance(out, Mapping):
         raise ModelTypeError(
             f"{item} must return a dict {{state_name: derivative}}, got {type(out).__name__}"
         )
-    names = spec.state_names
-    if len(out) == len(names):  # fast path of the SCvx loop: every state, real arrays (K,)
-        try:
-            F = np.empty((len(names), K))
-            for i, k in enumerate(names):
-                v = out[k]
-                if v.dtype.kind not in "fiu" or v.shape != (K,):
-                    break
-                F[i] = v
-            else:
-                return F
-        except (KeyError, AttributeError):
-            pass  # the checks below name the item and the rule
     missing = [k for k in names if k not in out]
     unknown = [k for k in out if k not in names]
     if missing:

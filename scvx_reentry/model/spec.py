@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass, field
+from functools import cached_property
 from types import MappingProxyType
 from typing import Any, Callable, Mapping
 
@@ -33,41 +34,43 @@ class Namespace:
     vectorized elementwise numpy function works unchanged on any leading axes.
     """
 
-    __slots__ = ("_data",)
+    # The names live in the instance __dict__, so ``s.V`` is a plain attribute hit: with a
+    # __slots__ dict behind __getattr__ every access first failed the normal lookup, and
+    # the eight reads of the reentry dynamics cost 6 us of a 70 us call.
 
     def __init__(self, data: Mapping[str, Any]):
-        object.__setattr__(self, "_data", dict(data))
+        object.__setattr__(self, "__dict__", dict(data))
 
     @classmethod
     def of(cls, names, values) -> "Namespace":
         """``Namespace(dict(zip(names, values)))`` without the copy (the hot path of the
         function evaluations)."""
         ns = object.__new__(cls)
-        object.__setattr__(ns, "_data", dict(zip(names, values)))
+        object.__setattr__(ns, "__dict__", dict(zip(names, values)))
         return ns
 
-    def __getattr__(self, name: str) -> Any:
-        try:
-            return self._data[name]
-        except KeyError:
-            raise AttributeError(
-                f"no variable named {name!r}; available: {sorted(self._data)}"
-            ) from None
+    def __getattr__(self, name: str) -> Any:  # only names not in the namespace get here
+        raise AttributeError(
+            f"no variable named {name!r}; available: {sorted(vars(self))}"
+        )
 
     def __getitem__(self, name: str) -> Any:
-        return self._data[name]
+        return vars(self)[name]
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError("Namespace is read-only")
 
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError("Namespace is read-only")
+
     def __contains__(self, name: str) -> bool:
-        return name in self._data
+        return name in vars(self)
 
     def keys(self):
-        return self._data.keys()
+        return vars(self).keys()
 
     def __repr__(self) -> str:
-        return f"Namespace({', '.join(self._data)})"
+        return f"Namespace({', '.join(vars(self))})"
 
 
 @dataclass(frozen=True)
@@ -206,11 +209,11 @@ class ProblemSpec:
     def m(self) -> int:
         return len(self.controls)
 
-    @property
+    @cached_property  # read at every function evaluation
     def state_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.states)
 
-    @property
+    @cached_property
     def control_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.controls)
 

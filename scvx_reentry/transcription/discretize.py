@@ -137,22 +137,22 @@ def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: n
     """
     K, n = X.shape[0] - 1, X.shape[1]
     h = (np.diff(tau) / substeps)[:, None]  # (K, 1) substep lengths
-    U0, U1 = U[:-1], U[1:]
-    fr = _stage_fractions(substeps)
+    half_h, sixth_h = 0.5 * h, h / 6.0
+    fr = _stage_fractions(substeps)[:, :, None, None]
+    us = np.swapaxes((1.0 - fr) * U[:-1] + fr * U[1:], 2, 3)  # (S, 4, m, K) FOH controls
     xs = np.empty((substeps, 4, K, n))
 
     def rhs(j, i, x):
         xs[j, i] = x
-        u = (1.0 - fr[j, i]) * U0 + fr[j, i] * U1
-        return tf * ev.dynamics(x.T, u.T).T
+        return tf * ev.dynamics(x.T, us[j, i]).T
 
     x = X[:-1].copy()
     for j in range(substeps):
         k1 = rhs(j, 0, x)
-        k2 = rhs(j, 1, x + 0.5 * h * k1)
-        k3 = rhs(j, 2, x + 0.5 * h * k2)
+        k2 = rhs(j, 1, x + half_h * k1)
+        k3 = rhs(j, 2, x + half_h * k2)
         k4 = rhs(j, 3, x + h * k3)
-        x = x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x = x + sixth_h * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
     return Propagation(x_prop=x, x_stage=xs, X=X, U=U, tf=float(tf))
 
 
