@@ -289,6 +289,8 @@ def test_namespace_is_read_only():
         ns.x = np.zeros(3)
     with pytest.raises(AttributeError, match="read-only"):
         ns.y = 1.0
+    with pytest.raises(AttributeError, match="read-only"):
+        del ns.x
     with pytest.raises(AttributeError, match=r"no variable named 'y'; available: \['x'\]"):
         ns.y  # noqa: B018
     with pytest.raises(TypeError):

@@ -400,6 +400,17 @@ def test_eom_broadcasting_and_keys():
     assert all(np.shape(v) == (3, 4) for v in d.values())
 
 
+def test_eom_same_values_with_and_without_the_common_shape_fast_path():
+    cols = [np.ascontiguousarray(c) for c in STATES.T]  # 8 arrays of one shape and dtype
+    fast = point_mass_3dof(*cols, vehicle=WING_BODY)
+    mixed = point_mass_3dof(*cols[:-1], list(cols[-1]), vehicle=WING_BODY)  # broadcast path
+    cplx = point_mass_3dof(*(c + 0j for c in cols), vehicle=WING_BODY)  # complex fast path
+    for key in fast:
+        np.testing.assert_array_equal(fast[key], mixed[key])
+        np.testing.assert_allclose(cplx[key].real, fast[key], rtol=1e-14, atol=0.0)
+        assert fast[key].dtype == float and cplx[key].dtype == complex
+
+
 def test_eom_pluggable_models():
     class UserAtmosphere:
         """A user atmosphere (another exponential), analytic ops only."""
