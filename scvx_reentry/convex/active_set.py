@@ -36,6 +36,15 @@ import scipy.sparse.linalg as spla
 __all__ = ["ActiveSetQP"]
 
 
+def no_progress(counts: list[int], patience: int) -> bool:
+    """True when the last ``patience`` of ``counts`` (KKT violations after each working-set
+    change) came no lower than the earlier ones, with at least ``patience`` of those: the
+    method of a degenerate QP then cycles or wanders (on an infeasible waverider at
+    N = 200, 37 attempts ran to MAX_CHANGES, 7.5 s of its 26 s) and Clarabel is cheaper."""
+    return (len(counts) > 2 * patience
+            and min(counts[-patience:]) >= min(counts[:-patience]))
+
+
 def _factorize(Ku, previous=None):
     """LDL' of the quasi-definite KKT matrix given by its upper triangle ``Ku`` (CSC).
 
@@ -153,6 +162,8 @@ class ActiveSetQP:
     REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
     MAX_CHANGES = 30  # working-set changes per solve before giving up
     MAX_MOVES = 60  # give up at once when more inequalities must enter or leave
+    PATIENCE = 10  # give up when the last PATIENCE changes brought no fewer violations
+    # (KKT violations: violated inequalities + negative multipliers) than before them
     refusal = ""  # why the last solve returned None (empty after a success)
 
     def __init__(self, P, q, A, b, zero: int, nonneg: int, s, z,
@@ -265,6 +276,7 @@ class ActiveSetQP:
         then solves in full)."""
         t0 = time.perf_counter()
         scale_b = 1.0 + np.max(np.abs(b), initial=0.0)
+        bad_counts = []
         for change in range(self.MAX_CHANGES + 1):
             x, y = self._kkt_point(b)
             if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
@@ -282,7 +294,9 @@ class ActiveSetQP:
             if not violated.size and not negative.any():
                 break  # KKT point of the full QP
             n_bad = violated.size + int(np.count_nonzero(negative))
-            if change == self.MAX_CHANGES or n_bad > self.MAX_MOVES:
+            bad_counts.append(n_bad)
+            if (change == self.MAX_CHANGES or n_bad > self.MAX_MOVES
+                    or no_progress(bad_counts, self.PATIENCE)):
                 self.refusal = (f"not optimal after {change} changes ({violated.size} "
                                 f"violated inequalities, {n_bad - violated.size} negative "
                                 "multipliers)")

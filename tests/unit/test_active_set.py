@@ -10,7 +10,7 @@ import scipy.sparse as sp
 
 import scvx_reentry as sr
 from problems.brachistochrone import brachistochrone
-from scvx_reentry.convex.active_set import ActiveSetQP
+from scvx_reentry.convex.active_set import ActiveSetQP, no_progress
 from scvx_reentry.scvx.loop import _Loop
 from scvx_reentry.transcription import Grid
 
@@ -221,3 +221,14 @@ def test_without_the_working_set_clarabel_solves_every_qp_to_the_same_answer():
     # every QP went to Clarabel: one solve per subproblem and per correction
     assert sum(r.solves for r in plain.history) > sum(r.solves for r in default.history)
     assert plain.objective == pytest.approx(default.objective, rel=1e-6)
+
+
+def test_working_set_gives_up_only_without_progress():
+    assert not no_progress([30, 20, 10], 10)  # too few changes to judge
+    falling = list(range(40, 15, -1))  # one violation fewer per change
+    assert not no_progress(falling, 10)
+    cycle = [15, 13, 15] * 7  # the same counts again and again (a cycle)
+    assert no_progress(cycle, 10)
+    late = [9, 12, 11, 10, 10, 10, 9, 9, 9, 9, 10, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 8]
+    assert not no_progress(late, 10)  # a new low in the last 10 changes: keep going
+    assert no_progress(late[:-1], 10)
