@@ -36,7 +36,7 @@ class Namespace:
 
     # The names live in the instance __dict__, so ``s.V`` is a plain attribute hit: with a
     # __slots__ dict behind __getattr__ every access first failed the normal lookup, and
-    # the eight reads of the reentry dynamics cost 6 us of a 70 us call.
+    # the eight reads of the reentry dynamics cost 6 us of an 84 us call.
 
     def __init__(self, data: Mapping[str, Any]):
         object.__setattr__(self, "__dict__", dict(data))

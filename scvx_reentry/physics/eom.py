@@ -141,7 +141,7 @@ def point_mass_3dof(
 
     out = {"r": d_r, "theta": d_theta, "phi": d_phi, "V": d_V, "gamma": d_gamma, "psi": d_psi}
     if _one_shape_and_dtype((r, theta, phi, V, gamma, psi, alpha, sigma)):
-        return out  # the batched calls of the SCvx loop: a sixth of the call's time saved
+        return out  # the batched calls of the SCvx loop: about a tenth of the call saved
     # Adding a broadcast zero gives every output the common shape and dtype (analytic, exact).
     zero = 0.0 * (r + theta + phi + V + gamma + psi + alpha + sigma)
     return {k: v + zero for k, v in out.items()}
