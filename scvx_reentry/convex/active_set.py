@@ -38,7 +38,7 @@ __all__ = ["ActiveSetQP"]
 
 def no_progress(counts: list[int], patience: int) -> bool:
     """True when the last ``patience`` of ``counts`` (KKT violations after each working-set
-    change) came no lower than the earlier ones, with at least ``patience`` of those: the
+    change) came no lower than the earlier ones, of which there are more than ``patience``: the
     method of a degenerate QP then cycles or wanders (on an infeasible waverider at
     N = 200, 37 attempts ran to MAX_CHANGES, 7.5 s of its 26 s) and Clarabel is cheaper."""
     return (len(counts) > 2 * patience

@@ -115,8 +115,8 @@ class Options:
         region; a filter of the points such steps left keeps them from cycling
         (``scvx.trust_region.Filter``). On 24 seeded guesses of three seed cases
         (``python -m problems.rizvi2012.robustness --cases WB_1.5 WR_inf WR_7.5 --guesses
-        8``) it cut the iterations from 2653 to 2278, every run at its case's best
-        crossrange; without the bound one wing-body run ended INFEASIBLE. Only with
+        8``) it cut the iterations from 2653 to 2278 at 22763c1, every run at its case's
+        best crossrange; without the bound one wing-body run ended INFEASIBLE. Only with
         ``quasi_newton``: the linear model's steps sit on the trust-region boundary, where
         its predicted objective gain grows with the radius, and accepting them on it kept
         the radius too large (the lunar brachistochrone with the linear model and

@@ -124,6 +124,12 @@ def _stage_fractions(substeps: int) -> np.ndarray:
     return (np.arange(substeps)[:, None] + _NODES[None, :]) / substeps
 
 
+def _stage_controls(U: np.ndarray, substeps: int) -> np.ndarray:
+    """(S, 4, K, m) first-order-hold controls at every RK4 stage of every interval."""
+    fr = _stage_fractions(substeps)[:, :, None, None]
+    return (1.0 - fr) * U[:-1] + fr * U[1:]
+
+
 def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarray,
                      tf: float, substeps: int) -> Propagation:
     """Fixed-step RK4 of ``dx/dtau = t_f f(x, u)`` with FOH controls over every interval at
@@ -138,8 +144,7 @@ def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: n
     K, n = X.shape[0] - 1, X.shape[1]
     h = (np.diff(tau) / substeps)[:, None]  # (K, 1) substep lengths
     half_h, sixth_h = 0.5 * h, h / 6.0
-    fr = _stage_fractions(substeps)[:, :, None, None]
-    us = np.swapaxes((1.0 - fr) * U[:-1] + fr * U[1:], 2, 3)  # (S, 4, m, K) FOH controls
+    us = np.swapaxes(_stage_controls(U, substeps), 2, 3)  # (S, 4, m, K)
     xs = np.empty((substeps, 4, K, n))
 
     def rhs(j, i, x):
@@ -221,7 +226,7 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     # stage-major (4, S, K, ...) so that every stage's slice is contiguous
     xs = np.moveaxis(propagation.x_stage, 1, 0)
     fr = _stage_fractions(S).T[:, :, None, None]  # (4, S, 1, 1)
-    us = (1.0 - fr) * U0 + fr * U1  # (4, S, K, m)
+    us = np.moveaxis(_stage_controls(U, S), 1, 0)  # (4, S, K, m)
     f, A, B = ev.dynamics_jacobian(xs.reshape(-1, n).T, us.reshape(-1, m).T)
     a = tf * A.reshape(4, S, K, n, n)
     tB = tf * B.reshape(4, S, K, n, m)
