@@ -33,7 +33,7 @@ import numpy as np
 
 from ..transcription.discretize import interval_blocks
 
-__all__ = ["BlockBFGS", "initial_block", "cost_gradient_blocks"]
+__all__ = ["BlockBFGS", "initial_block", "cost_gradient_blocks", "refined_blocks"]
 
 
 def cost_gradient_blocks(grad_z: np.ndarray, grad_tf: float, n: int) -> np.ndarray:
@@ -60,12 +60,31 @@ def initial_block(n: int, m: int, b0: float, smoothing: float = 0.0) -> np.ndarr
     return b0 * np.eye(d) + smoothing * D.T @ D
 
 
+def refined_blocks(B: np.ndarray, tau_coarse: np.ndarray, tau_fine: np.ndarray) -> np.ndarray:
+    """The blocks ``B (K_c, d, d)`` of a coarse grid carried to a finer one, ``(K_f, d, d)``.
+
+    Each fine interval takes the block of the coarse interval that holds its midpoint,
+    scaled by the ratio of their lengths: an interval's block models the curvature of
+    ``lambda_k . F_k(w_k)``, and the flow ``F_k`` departs from ``x_k`` by an integral over
+    the interval, so its second derivatives are proportional to the interval's length
+    (the blocks of a bisected interval add up to the parent's). Scaled variables are the
+    same on both grids. Used by the grid continuation, so that the finer grid starts
+    with what BFGS learnt on the coarser one instead of from ``B0``."""
+    tau_coarse, tau_fine = np.asarray(tau_coarse, float), np.asarray(tau_fine, float)
+    mid = 0.5 * (tau_fine[1:] + tau_fine[:-1])
+    parent = np.clip(np.searchsorted(tau_coarse, mid) - 1, 0, tau_coarse.size - 2)
+    share = np.diff(tau_fine) / np.diff(tau_coarse)[parent]
+    return B[parent] * share[:, None, None]
+
+
 class BlockBFGS:
     """Damped BFGS blocks ``B (K, d, d)``, each starting from the matrix ``B0 (d, d)``."""
 
-    def __init__(self, K: int, B0: np.ndarray):
+    def __init__(self, K: int, B0: np.ndarray, start: np.ndarray | None = None):
         self.B0 = np.array(B0, float)
         self.B = np.broadcast_to(self.B0, (K,) + self.B0.shape).copy()
+        if start is not None:  # e.g. refined_blocks of a coarser grid's blocks
+            self.B[...] = start
 
     def reset(self) -> None:
         """Every block back to ``B0``."""

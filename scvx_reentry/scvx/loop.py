@@ -53,7 +53,7 @@ from ..transcription.grid import Grid, continuation_sizes
 from ..transcription.linearize import (Linearization, Reference, constraint_sides, evaluate,
                                        linearize)
 from ..transcription.scaling import Scaling
-from .curvature import BlockBFGS, cost_gradient_blocks, initial_block
+from .curvature import BlockBFGS, cost_gradient_blocks, initial_block, refined_blocks
 from .diagnostics import feasibility_report, nonfinite_location
 from .options import Options
 from .status import Status
@@ -131,11 +131,14 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     the grids, each record carrying its grid size ``nodes``), the times summed over the
     grids and ``timing['grids']``, one summary per grid."""
     history, stages, timings = [], [], []
-    start, sol = guess, None
+    start, sol, curvature = guess, None, None
     for i, grid in enumerate(grids):
         if opts.verbose:
             print(f"grid continuation: grid {i + 1} of {len(grids)}, N = {grid.N}")
-        sol = _Loop(spec, grid, opts, params, start).run()
+        last = i == len(grids) - 1
+        coarse = opts.replace(tol_cost=max(opts.tol_cost, opts.tol_cost_coarse))
+        loop = _Loop(spec, grid, opts if last else coarse, params, start, curvature=curvature)
+        sol = loop.run()
         history += [replace(r, iteration=len(history) + j + 1)
                     for j, r in enumerate(sol.history)]
         timings.append(sol.timing)
@@ -144,6 +147,9 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
         if sol.status is Status.INTERRUPTED:
             break
         start = sol if sol.status in _HANDED_ON else guess
+        # the quasi-Newton blocks go with the trajectory they were learnt on
+        curvature = (refined_blocks(loop.bfgs.B, grid.tau, grids[i + 1].tau)
+                     if not last and sol.status in _HANDED_ON else None)
     timing = dict(sol.timing)
     for key in ("total_s", "compile_s", "build_s"):
         timing[key] = float(sum(t[key] for t in timings))
@@ -171,7 +177,8 @@ PINNED_ITERATIONS = 5  # accepted steps at radius_min before a trust-region rese
 
 
 class _Loop:
-    def __init__(self, spec: ProblemSpec, grid: Grid, opts: Options, params: dict, guess):
+    def __init__(self, spec: ProblemSpec, grid: Grid, opts: Options, params: dict, guess,
+                 curvature: np.ndarray | None = None):
         self.spec, self.grid, self.opts, self.params = spec, grid, opts, params
         self.sc = Scaling.from_spec(spec)
         self.ev = FunctionEvaluator(spec, params)
@@ -196,7 +203,7 @@ class _Loop:
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, initial_block(spec.n, spec.m, opts.hessian_initial,
-                                               opts.control_smoothing))
+                                               opts.control_smoothing), curvature)
         self.zero_chol = np.zeros((K, d, d))
         self.t_start = time.perf_counter()
 

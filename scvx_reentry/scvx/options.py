@@ -83,6 +83,12 @@ class Options:
         (so the quadratic model's own minimum) whose predicted decrease of the penalized
         cost is at most ``tol_cost * max(1, |J|)`` (Mao et al.'s ``Delta L`` criterion,
         here a Newton decrement of the quasi-Newton model).
+    tol_cost_coarse : float
+        ``tol_cost`` on every grid of a grid continuation but the last (the larger of
+        the two). A coarse grid only starts the next one, whose optimum differs from its
+        own by the discretization error (the seed cases' crossranges on 50 nodes are
+        0.01-0.5 % below those on 100), so its last, linearly converging iterations buy
+        nothing.
     tol_virtual, tol_buffer, tol_defect : float
         Stopping test: max |virtual control|, max buffer / scaled constraint violation,
         max scaled nonlinear defect.
@@ -170,8 +176,10 @@ class Options:
         as 50 -> 100 and 400 as 50 -> 100 -> 200 -> 400; a clustered grid keeps its
         distribution (``Grid.coarsened``). Most of the iterations, those that find the
         shape of the trajectory, then cost what a coarse grid costs. Each grid gets
-        ``max_iterations``. A coarse grid that ends neither CONVERGED nor INFEASIBLE
-        hands the original guess to the next grid. False: the requested grid only.
+        ``max_iterations``; the coarse ones stop at ``tol_cost_coarse``. A coarse grid
+        that ends CONVERGED or INFEASIBLE hands on its trajectory and its quasi-Newton
+        blocks (``scvx.curvature.refined_blocks``); any other status hands the original
+        guess and the initial blocks to the next grid. False: the requested grid only.
     coarsest_nodes : int
         Smallest grid of a grid continuation (>= 3).
     substeps : int
@@ -210,6 +218,7 @@ class Options:
     w_proximal: float = 0.0
     tol_step: float = 1e-7
     tol_cost: float = 1e-6
+    tol_cost_coarse: float = 1e-4
     tol_virtual: float = 1e-6
     tol_buffer: float = 1e-6
     tol_defect: float = 1e-6
@@ -276,7 +285,7 @@ class Options:
              "path_points_per_interval", f"must be an integer in [0, substeps - 1 = "
              f"{self.substeps - 1}]", "lower it or raise substeps")
         positive = ("hessian_initial", "state_radius_factor", "radius_initial", "radius_min", "radius_max", "w_virtual", "w_buffer",
-                    "tol_step", "tol_cost", "w_max", "tol_virtual", "tol_buffer", "tol_defect")
+                    "tol_step", "tol_cost", "tol_cost_coarse", "w_max", "tol_virtual", "tol_buffer", "tol_defect")
         for f in positive:
             v = getattr(self, f)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f,

@@ -59,3 +59,36 @@ def test_a_continued_solution_saves_and_loads_with_its_grids(tmp_path):
     assert [r.nodes for r in back.history] == [r.nodes for r in sol.history]
     assert back.timing["grids"] == sol.timing["grids"]
     np.testing.assert_array_equal(back.X, sol.X)
+
+
+def test_the_coarse_grid_stops_at_tol_cost_coarse_and_hands_on_its_curvature(monkeypatch):
+    """The coarse grid's last step predicts at most tol_cost_coarse * max(1, |J|); the fine
+    grid starts from the coarse grid's quasi-Newton blocks, carried by refined_blocks."""
+    from scvx_reentry.scvx import loop
+
+    carried = []
+    real = loop.refined_blocks
+
+    def spy(B, tau_coarse, tau_fine):
+        out = real(B, tau_coarse, tau_fine)
+        carried.append((B.copy(), out))
+        return out
+
+    monkeypatch.setattr(loop, "refined_blocks", spy)
+    loose = sr.solve(brachistochrone(), nodes=101, tol_cost_coarse=1e-2)
+    assert loose.status is sr.Status.CONVERGED
+    coarse = [r for r in loose.history if r.nodes == 51]
+    last = coarse[-1]
+    assert last.predicted <= 1e-2 * max(1.0, abs(last.penalized_cost + last.actual))
+    assert len(carried) == 1
+    B, Bf = carried[0]
+    assert B.shape[0] == 50 and Bf.shape[0] == 100
+    d = B.shape[1]
+    assert not np.allclose(B, B[0, 0, 0] * np.eye(d))  # BFGS had changed the blocks
+    strict = sr.solve(brachistochrone(), nodes=101, tol_cost_coarse=1e-6)
+    assert len([r for r in strict.history if r.nodes == 51]) > len(coarse)
+    assert loose.tf == pytest.approx(strict.tf, rel=1e-5)
+    # a coarse grid that hands on the guess hands on no curvature either
+    carried.clear()
+    sr.solve(brachistochrone(), nodes=101, max_iterations=3)
+    assert carried == []

@@ -215,6 +215,41 @@ def test_initial_curvature_block_smooths_only_control_differences():
     np.testing.assert_array_equal(bfgs.B, np.broadcast_to(B0, (4, d, d)))
 
 
+def test_refined_blocks_share_each_coarse_block_by_interval_length():
+    """A fine interval takes the block of the coarse interval holding its midpoint, times
+    the ratio of their lengths, so the children of a split interval add up to it."""
+    from scvx_reentry.scvx.curvature import refined_blocks
+
+    rng = np.random.default_rng(3)
+    d = 4
+    A = rng.normal(size=(2, d, d))
+    B = np.einsum("kij,klj->kil", A, A) + np.eye(d)  # two SPD blocks
+    coarse = np.array([0.0, 0.3, 1.0])
+    fine = np.array([0.0, 0.1, 0.3, 0.65, 0.8, 1.0])  # 1/3 + 2/3, then 1/2 + 3/14 + 2/7
+    Bf = refined_blocks(B, coarse, fine)
+    assert Bf.shape == (5, d, d)
+    np.testing.assert_allclose(Bf[0], B[0] / 3)
+    np.testing.assert_allclose(Bf[1], 2 * B[0] / 3)
+    np.testing.assert_allclose(Bf[0] + Bf[1], B[0])
+    np.testing.assert_allclose(Bf[2] + Bf[3] + Bf[4], B[1])
+    np.testing.assert_allclose(Bf[3], B[1] * 0.15 / 0.7)
+    assert np.all(np.linalg.eigvalsh(Bf) > 0)
+    # a grid that does not nest in the coarse one (50 nodes -> 100): every block from the
+    # parent under its midpoint
+    c50, f100 = np.linspace(0, 1, 50), np.linspace(0, 1, 100)
+    Bc = np.arange(49.0)[:, None, None] * np.ones((49, 1, 1)) + 1.0
+    Bn = refined_blocks(Bc, c50, f100)
+    mid = 0.5 * (f100[1:] + f100[:-1])
+    parent = np.floor(mid * 49).astype(int)
+    np.testing.assert_allclose(Bn[:, 0, 0], (parent + 1.0) * 49 / 99)
+    from scvx_reentry.scvx.curvature import BlockBFGS
+
+    bfgs = BlockBFGS(5, np.eye(d), start=Bf)
+    np.testing.assert_array_equal(bfgs.B, Bf)
+    bfgs.reset()  # a reset goes back to B0, not to the carried start
+    np.testing.assert_array_equal(bfgs.B, np.broadcast_to(np.eye(d), (5, d, d)))
+
+
 @pytest.mark.parametrize("rho, rho_c, progress, expected", [
     (0.2, 0.5, 0.3, True),      # closed 0.3 of the gap 0.8 (needs 0.24)
     (0.2, 0.4, 0.3, False),     # 0.2 < 0.24
