@@ -131,13 +131,14 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     the grids, each record carrying its grid size ``nodes``), the times summed over the
     grids and ``timing['grids']``, one summary per grid."""
     history, stages, timings = [], [], []
-    start, sol, curvature = guess, None, None
+    start, sol, curvature, penalty = guess, None, None, None
     for i, grid in enumerate(grids):
         if opts.verbose:
             print(f"grid continuation: grid {i + 1} of {len(grids)}, N = {grid.N}")
         last = i == len(grids) - 1
         coarse = opts.replace(tol_cost=max(opts.tol_cost, opts.tol_cost_coarse))
-        loop = _Loop(spec, grid, opts if last else coarse, params, start, curvature=curvature)
+        loop = _Loop(spec, grid, opts if last else coarse, params, start, curvature=curvature,
+                     penalty=penalty)
         sol = loop.run()
         history += [replace(r, iteration=len(history) + j + 1)
                     for j, r in enumerate(sol.history)]
@@ -150,6 +151,10 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
         # the quasi-Newton blocks go with the trajectory they were learnt on
         curvature = (refined_blocks(loop.bfgs.B, grid.tau, grids[i + 1].tau)
                      if not last and sol.status in _HANDED_ON else None)
+        # an infeasible grid also hands on its penalty weights and the infeasibility it
+        # measured before raising them last: the finer grid repeats the test at those
+        # weights instead of climbing to them again
+        penalty = loop.penalty_state() if sol.status is Status.INFEASIBLE else None
     timing = dict(sol.timing)
     for key in ("total_s", "compile_s", "build_s"):
         timing[key] = float(sum(t[key] for t in timings))
@@ -178,7 +183,7 @@ PINNED_ITERATIONS = 5  # accepted steps at radius_min before a trust-region rese
 
 class _Loop:
     def __init__(self, spec: ProblemSpec, grid: Grid, opts: Options, params: dict, guess,
-                 curvature: np.ndarray | None = None):
+                 curvature: np.ndarray | None = None, penalty: dict | None = None):
         self.spec, self.grid, self.opts, self.params = spec, grid, opts, params
         self.sc = Scaling.from_spec(spec)
         self.ev = FunctionEvaluator(spec, params)
@@ -194,9 +199,14 @@ class _Loop:
         self.w_virtual, self.w_buffer = opts.w_virtual, opts.w_buffer
         # one virtual-control weight per state, at most w_virtual (scvx/weights.py)
         self.w_state = np.full(spec.n, opts.w_virtual)
-        # (weight, sum of virtual controls and buffers) at the last infeasible stationary
-        # point; (penalized cost, measure) of the current infeasible stretch (stall test)
-        self.infeasible_measure: tuple[float, float] | None = None
+        # (weight, sum of virtual controls and buffers, grid size) at the last infeasible
+        # stationary point; (penalized cost, measure) of the current infeasible stretch
+        # (stall test)
+        self.infeasible_measure: tuple[float, float, int] | None = None
+        if penalty is not None:  # from a coarser grid that ended INFEASIBLE
+            self.w_virtual, self.w_buffer = penalty["w_virtual"], penalty["w_buffer"]
+            self.w_state = np.array(penalty["w_state"], float)
+            self.infeasible_measure = penalty["infeasible_measure"]
         self.resets = 0  # trust-region resets so far
         self.pinned = 0  # accepted steps in a row at radius_min
         self.filter = Filter()  # the points f-type steps left (trust_region.Filter)
@@ -414,18 +424,20 @@ class _Loop:
                         if accepted:
                             self.ref, lin, ref_res = cand, lin_c, res
                         if prev is not None and measure > 0.5 * prev[1]:
+                            where = ("" if prev[2] == self.grid.N else
+                                     f" (on the N = {prev[2]} grid)")
                             return self._finish(
                                 Status.INFEASIBLE,
                                 f"{why} with nonzero virtual controls or buffers after {it} "
                                 f"iterations; raising the penalty weights from {prev[0]:.3g} "
-                                f"to {w:.3g} reduced their sum only from {prev[1]:.3g} to "
-                                f"{measure:.3g} (scaled)", lin, ref_res)
+                                f"to {w:.3g} reduced their sum only from {prev[1]:.3g}{where} "
+                                f"to {measure:.3g} (scaled)", lin, ref_res)
                         if w >= opts.w_max:
                             return self._finish(
                                 Status.INFEASIBLE, f"{why} with nonzero virtual controls or "
                                 f"buffers after {it} iterations at the largest penalty "
                                 f"weight {opts.w_max:g}", lin, ref_res)
-                        self.infeasible_measure = (w, measure)
+                        self.infeasible_measure = (w, measure, self.grid.N)
                         self.w_virtual = min(self.w_virtual * opts.penalty_growth, opts.w_max)
                         self.w_state = np.minimum(self.w_state * opts.penalty_growth,
                                                   self.w_virtual)
@@ -504,6 +516,11 @@ class _Loop:
              + cost_gradient_blocks(lin_c.cost_grad_z * zs, lin_c.cost_grad_tf * ts, n)
              - cost_gradient_blocks(lin.cost_grad_z * zs, lin.cost_grad_tf * ts, n))
         self.bfgs.update(interval_blocks(dZ, dtf, n), y)
+
+    def penalty_state(self) -> dict:
+        """The penalty weights and the last infeasibility measure, for a finer grid."""
+        return dict(w_virtual=self.w_virtual, w_buffer=self.w_buffer,
+                    w_state=self.w_state.copy(), infeasible_measure=self.infeasible_measure)
 
     def _stalled(self, vmax: float, smax: float, J_now: float, measure: float) -> bool:
         """Infeasible stall: virtual controls or buffers far above tolerance for

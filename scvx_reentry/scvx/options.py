@@ -178,8 +178,10 @@ class Options:
         shape of the trajectory, then cost what a coarse grid costs. Each grid gets
         ``max_iterations``; the coarse ones stop at ``tol_cost_coarse``. A coarse grid
         that ends CONVERGED or INFEASIBLE hands on its trajectory and its quasi-Newton
-        blocks (``scvx.curvature.refined_blocks``); any other status hands the original
-        guess and the initial blocks to the next grid. False: the requested grid only.
+        blocks (``scvx.curvature.refined_blocks``), an INFEASIBLE one also its penalty
+        weights and last infeasibility sum (the next grid repeats the infeasibility test
+        at those weights); any other status hands the original guess and the initial
+        blocks to the next grid. False: the requested grid only.
     coarsest_nodes : int
         Smallest grid of a grid continuation (>= 3).
     substeps : int

@@ -92,3 +92,26 @@ def test_the_coarse_grid_stops_at_tol_cost_coarse_and_hands_on_its_curvature(mon
     carried.clear()
     sr.solve(brachistochrone(), nodes=101, max_iterations=3)
     assert carried == []
+
+
+def test_an_infeasible_coarse_grid_hands_on_its_penalty_weights():
+    """The fine grid starts at the weights the coarse grid ended with and repeats its test
+    (did raising the weights halve the infeasibility?) with its own measure, so it needs
+    one stationary point, not two; the message says on which grid the first sum was."""
+    m = brachistochrone("brachistochrone-rush")
+    m.final_time(bounds=(0.1, 1.0), guess=1.0)  # the fastest descent takes 1.80 s
+    m.minimize(m.tf)
+    sol = sr.solve(m, nodes=101)
+    assert [g["status"] for g in sol.timing["grids"]] == ["INFEASIBLE", "INFEASIBLE"]
+    assert "raising the penalty weights from 30 to 300" in sol.message
+    assert "(on the N = 51 grid)" in sol.message
+    fine = [r for r in sol.history if r.nodes == 101]
+    direct = sr.solve(m, nodes=101, grid_continuation=False)
+    assert direct.status is sr.Status.INFEASIBLE and "(on the N" not in direct.message
+    # the virtual controls are weighted 300 from the fine grid's first iteration: its
+    # penalized cost is about ten times the direct solve's first (weight 30), both
+    # dominated by the same infeasibility
+    assert fine[0].penalized_cost > 5 * direct.history[0].penalized_cost
+    assert len(fine) < direct.iterations
+    # the same verdict on the same infeasibility
+    assert sol.report[0]["constraint"] == direct.report[0]["constraint"]
