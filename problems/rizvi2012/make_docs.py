@@ -634,8 +634,8 @@ def wr5_section(recs) -> str:
     out = ["## 4. The WR 5.0 MW/m^2 case\n",
            f"Our solver: **{s.status.name}** after {s.iterations} iterations "
            f"({s.timing.get('total_s', r['t_wall']):.1f} s): {s.status.meaning}"
-           + (f"; its penalty weights grew at iterations {', '.join(map(str, _weight_jumps(s)))}"
-              if _weight_jumps(s) else "") + ".\n",
+           + (f"; its penalty weights grew at iteration{'s' if len(_weight_jumps(s)) > 1 else ''} "
+              f"{', '.join(map(str, _weight_jumps(s)))}" if _weight_jumps(s) else "") + ".\n",
            "Message:\n", "```", s.message, "```\n"]
     if s.report:
         out.append("Report (`Solution.report`, largest first: which constraint, where, how "
