@@ -126,17 +126,18 @@ _HANDED_ON = (Status.CONVERGED, Status.INFEASIBLE)
 
 def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, params: dict,
                        guess) -> Solution:
-    """Solve on each grid in turn (coarsest first), each from the previous solution, and
-    return the last grid's solution with the whole history (iterations numbered across
+    """Solve on each grid in turn (coarsest first), each from the previous solution and
+    its quasi-Newton blocks (and penalty weights, if it ended INFEASIBLE), the coarse grids
+    with ``tol_cost_coarse``, and return the last grid's solution with the whole history (iterations numbered across
     the grids, each record carrying its grid size ``nodes``), the times summed over the
     grids and ``timing['grids']``, one summary per grid."""
     history, stages, timings = [], [], []
     start, sol, curvature, penalty = guess, None, None, None
+    coarse = opts.replace(tol_cost=max(opts.tol_cost, opts.tol_cost_coarse))
     for i, grid in enumerate(grids):
         if opts.verbose:
             print(f"grid continuation: grid {i + 1} of {len(grids)}, N = {grid.N}")
         last = i == len(grids) - 1
-        coarse = opts.replace(tol_cost=max(opts.tol_cost, opts.tol_cost_coarse))
         loop = _Loop(spec, grid, opts if last else coarse, params, start, curvature=curvature,
                      penalty=penalty)
         sol = loop.run()
