@@ -42,6 +42,34 @@ def test_same_active_set_reproduces_the_qp_solution():
     np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
 
 
+def test_a_degenerate_row_starts_outside_the_working_set_and_enters_when_violated():
+    """active_rows holds a row only with slack below multiplier AND a multiplier above the
+    dual tolerance: a row with both near zero (degenerate) starts outside the set."""
+    s = np.array([0.0, 1e-12, 1e-12, 0.5, 1e-13])
+    z = np.array([7.0, 2.0, 1e-11, 0.0, 5e-12])
+    # row 0 is an equality; rows 1-4 inequalities: strongly active, degenerate, inactive,
+    # degenerate with s < z
+    np.testing.assert_array_equal(ActiveSetQP.active_rows(s, z, 1, 4),
+                                  [True, False, False, False])
+    # min 1/2 |x|^2 + q.x s.t. x_0 <= 1, x_1 <= 1, x_2 <= 0 (x_3 free): x = (1, 1, 0, -0.5),
+    # where x_2 <= 0 holds with zero slack and zero multiplier
+    P = sp.eye(4, format="csc")
+    q = np.array([-2.0, -2.0, 0.0, 0.5])
+    A = sp.csc_matrix(np.eye(4)[:3])
+    b = np.array([1.0, 1.0, 0.0])
+    s0 = np.array([0.0, 0.0, 1e-12])
+    z0 = np.array([1.0, 1.0, 2e-12])  # s < z: the rule without the tolerance held it
+    act = ActiveSetQP(P, q, A, b, 0, 3, s0, z0)
+    np.testing.assert_array_equal(act.active, [0, 1])
+    # a new q pushes x_2 up: the degenerate row is violated and enters
+    act.q = np.array([-2.0, -2.0, -1.0, 0.5])
+    out = act.solve(b)
+    assert out is not None and act.refusal == ""
+    np.testing.assert_allclose(out.x, [1.0, 1.0, 0.0, -0.5], atol=1e-7)
+    np.testing.assert_array_equal(act.active, [0, 1, 2])
+    assert out.z[2] == pytest.approx(1.0, abs=1e-7)
+
+
 def test_a_move_that_violates_an_inactive_constraint_is_refused():
     P, q, A, b, sol = qp(1.0)
     act = ActiveSetQP(P, q, A, b, 1, 6, np.array(sol.s), np.array(sol.z))
