@@ -120,7 +120,8 @@ class _Structure:
 class ActiveSetQP:
     """A convex QP re-solved by a primal working-set method from one of its solutions.
 
-    The working set starts as the active set of the earlier solution ``(s, z)``. Each
+    The working set starts as the active set of the earlier solution ``(s, z)``, its rows
+    with a multiplier above the dual tolerance (:meth:`active_rows`). Each
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
     the set does not change), adds the inequalities the new point violates (of those on
     the same variables, the most violated: :meth:`_separable`) or else drops
