@@ -286,8 +286,9 @@ class Options:
                  and 0 <= self.path_points_per_interval < max(self.substeps, 1)),
              "path_points_per_interval", f"must be an integer in [0, substeps - 1 = "
              f"{self.substeps - 1}]", "lower it or raise substeps")
-        positive = ("hessian_initial", "state_radius_factor", "radius_initial", "radius_min", "radius_max", "w_virtual", "w_buffer",
-                    "tol_step", "tol_cost", "tol_cost_coarse", "w_max", "tol_virtual", "tol_buffer", "tol_defect")
+        positive = ("hessian_initial", "state_radius_factor", "radius_initial", "radius_min",
+                    "radius_max", "w_virtual", "w_buffer", "tol_step", "tol_cost",
+                    "tol_cost_coarse", "w_max", "tol_virtual", "tol_buffer", "tol_defect")
         for f in positive:
             v = getattr(self, f)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f,
