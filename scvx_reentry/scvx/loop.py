@@ -128,12 +128,13 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
                        guess) -> Solution:
     """Solve on each grid in turn (coarsest first), each from the previous solution and
     its quasi-Newton blocks (and penalty weights, if it ended INFEASIBLE), the coarse grids
-    with ``tol_cost_coarse``, and return the last grid's solution with the whole history
-    (iterations numbered across the grids, each record carrying its grid size ``nodes``),
-    the times summed over the grids and ``timing['grids']``, one summary per grid."""
+    with ``Options.coarse_grid()`` (``tol_cost_coarse``, ``coarse_substeps``), and return
+    the last grid's solution with the whole history (iterations numbered across the grids,
+    each record carrying its grid size ``nodes``), the times summed over the grids and
+    ``timing['grids']``, one summary per grid."""
     history, stages, timings = [], [], []
     start, sol, curvature, penalty = guess, None, None, None
-    coarse = opts.replace(tol_cost=max(opts.tol_cost, opts.tol_cost_coarse))
+    coarse = opts.coarse_grid()
     for i, grid in enumerate(grids):
         if opts.verbose:
             print(f"grid continuation: grid {i + 1} of {len(grids)}, N = {grid.N}")

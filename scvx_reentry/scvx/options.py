@@ -184,6 +184,14 @@ class Options:
         blocks to the next grid. False: the requested grid only.
     coarsest_nodes : int
         Smallest grid of a grid continuation (>= 3).
+    coarse_substeps : int or None
+        ``substeps`` on every grid of a grid continuation but the last (at most
+        ``substeps``; the path points inside the intervals at most ``coarse_substeps - 1``);
+        None: ``substeps`` on every grid. Only the last grid's integration is the answer;
+        a coarse grid's trajectory only starts the next one. With 4 instead of 8 the five
+        feasible seed cases took 13 % less time at N = 100 and 16 % less at N = 200, and
+        the 24 seeded random guesses of the robustness study a third less
+        (docs/algorithm.md, section 9, "Grid continuation").
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     trust_region_norm : {"inf", "2"}
@@ -238,6 +246,7 @@ class Options:
     control_smoothing: float = 1.0
     grid_continuation: bool = True
     coarsest_nodes: int = 40
+    coarse_substeps: int | None = 4
     substeps: int = 8
     trust_region_norm: str = "inf"
     max_subproblem_retries: int = 5
@@ -276,6 +285,11 @@ class Options:
         need(isinstance(self.coarsest_nodes, int) and not isinstance(self.coarsest_nodes, bool)
              and self.coarsest_nodes >= 3, "coarsest_nodes", "must be an integer >= 3",
              "e.g. 40")
+        need(self.coarse_substeps is None
+             or (isinstance(self.coarse_substeps, int)
+                 and not isinstance(self.coarse_substeps, bool) and self.coarse_substeps >= 1),
+             "coarse_substeps", "must be an integer >= 1 or None",
+             "e.g. 4, or None for substeps on every grid")
         for f in ("max_iterations", "substeps", "max_subproblem_retries", "stall_iterations"):
             v = getattr(self, f)
             need(isinstance(v, int) and not isinstance(v, bool) and v >= 1, f,
@@ -327,6 +341,17 @@ class Options:
         if self.path_points_per_interval is None:
             return self.substeps - 1
         return self.path_points_per_interval
+
+    def coarse_grid(self) -> "Options":
+        """The options of the coarse grids of a grid continuation: ``tol_cost_coarse``
+        (if looser than ``tol_cost``) and ``coarse_substeps`` (if fewer than ``substeps``),
+        with the path points inside the intervals limited to the coarse substeps."""
+        S = self.substeps if self.coarse_substeps is None else min(self.coarse_substeps,
+                                                                   self.substeps)
+        points = self.path_points_per_interval
+        return self.replace(tol_cost=max(self.tol_cost, self.tol_cost_coarse), substeps=S,
+                            path_points_per_interval=None if points is None
+                            else min(points, S - 1))
 
     def replace(self, **changes) -> "Options":
         """A copy with some options changed (validated)."""

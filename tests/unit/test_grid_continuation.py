@@ -115,3 +115,37 @@ def test_an_infeasible_coarse_grid_hands_on_its_penalty_weights():
     assert len(fine) < direct.iterations
     # the same verdict on the same infeasibility
     assert sol.report[0]["constraint"] == direct.report[0]["constraint"]
+
+
+def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
+    """Every grid but the last uses Options.coarse_substeps RK4 steps per interval (path
+    points limited to them); the last uses substeps; None keeps substeps everywhere."""
+    from scvx_reentry.scvx import loop
+
+    seen = []
+    real = loop._Loop.__init__
+
+    def spy(self, spec, grid, opts, *args, **kwargs):
+        real(self, spec, grid, opts, *args, **kwargs)
+        seen.append((grid.N, opts.substeps, opts.interior_points, opts.tol_cost))
+
+    monkeypatch.setattr(loop._Loop, "__init__", spy)
+    sol = sr.solve(brachistochrone(), nodes=201)
+    assert sol.status is sr.Status.CONVERGED
+    assert seen == [(51, 4, 3, 1e-4), (101, 4, 3, 1e-4), (201, 8, 7, 1e-6)]
+    seen.clear()
+    same = sr.solve(brachistochrone(), nodes=201, coarse_substeps=None)
+    assert [s[1:3] for s in seen] == [(8, 7)] * 3
+    assert same.tf == pytest.approx(sol.tf, rel=1e-6)
+    seen.clear()
+    sr.solve(brachistochrone(), nodes=101, substeps=3, path_points_per_interval=2)
+    assert [s[1:3] for s in seen] == [(3, 2), (3, 2)]  # never more than substeps
+
+
+def test_coarse_grid_options():
+    o = sr.Options(substeps=8, path_points_per_interval=5, coarse_substeps=2)
+    c = o.coarse_grid()
+    assert (c.substeps, c.path_points_per_interval, c.tol_cost) == (2, 1, o.tol_cost_coarse)
+    assert sr.Options(tol_cost=1e-3).coarse_grid().tol_cost == 1e-3  # never tighter
+    with pytest.raises(sr.OptionsError, match="coarse_substeps"):
+        sr.Options(coarse_substeps=0)
