@@ -316,6 +316,14 @@ class ActiveSetQP:
                                 f"violated inequalities, {n_bad - violated.size} negative "
                                 "multipliers)")
                 return None
+            if not violated.size and change + n_bad > self.MAX_CHANGES:
+                # one row leaves per change: more negative multipliers than changes left.
+                # On the seed cases at N = 400 such attempts ran to MAX_CHANGES and
+                # failed (each change a refactorization, ~10 ms there); leaving now gave
+                # the same histories, to the bit, at N = 100, 200 and 400
+                self.refusal = (f"{n_bad} negative multipliers after {change} changes, "
+                                f"{self.MAX_CHANGES - change} changes left")
+                return None
             active = self.active
             if violated.size:
                 active = np.concatenate([active, self._separable(violated, slack, b)])

@@ -260,3 +260,22 @@ def test_working_set_gives_up_only_without_progress():
     late = [9, 12, 11, 10, 10, 10, 9, 9, 9, 9, 10, 9, 9, 9, 9, 9, 9, 9, 9, 9, 9, 8]
     assert not no_progress(late, 10)  # a new low in the last 10 changes: keep going
     assert no_progress(late[:-1], 10)
+
+
+def test_more_negative_multipliers_than_changes_left_is_refused_at_once():
+    """From a set where all six bounds x_i <= 1 are active (the solution for q = -3), a
+    new q = 1 makes all six multipliers negative: one row leaves per change, so with 5
+    changes allowed the method refuses before its first change; with the default it drops
+    them and solves (x = -1)."""
+    n = 6
+    P, A, b = sp.eye(n, format="csc"), sp.eye(n, format="csc"), np.ones(n)
+    act = ActiveSetQP(P, np.ones(n), A, b, 0, n, np.zeros(n), np.full(n, 2.0))
+    assert act.active.size == n
+    act.MAX_CHANGES = n - 1
+    assert act.solve(b) is None
+    assert act.refusal == f"{n} negative multipliers after 0 changes, {n - 1} changes left"
+    act.MAX_CHANGES = ActiveSetQP.MAX_CHANGES
+    out = act.solve(b)
+    assert out is not None, act.refusal
+    np.testing.assert_allclose(out.x, -np.ones(n), atol=1e-9)
+    assert act.active.size == 0
