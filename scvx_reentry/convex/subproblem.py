@@ -302,6 +302,7 @@ class Subproblem:
         self._active: ActiveSetQP | None | bool = None
         self._active_prev: ActiveSetQP | None = None  # the last one built
         self._c_map = None  # how c enters the constraint vector (found on first use)
+        self._x_map = None  # where the variables we read sit in a solver solution (same)
 
     @property
     def q(self) -> int:
@@ -365,9 +366,10 @@ class Subproblem:
                 t_cl = time.perf_counter() - t_cl
                 self._remember(data, raw, chain, inv)
                 self._active = None
+            fast = self._read(raw, chain, inv)
             # the solution of the original problem, without evaluating its objective
             # (Problem.unpack_results would, reading every Parameter densely)
-            sol = chain.invert(raw, inv)
+            sol = chain.invert(raw, inv) if fast is None else None
         except cp.error.SolverError as exc:
             self._last = self._active = None
             return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel solver error: {exc}",
@@ -376,28 +378,33 @@ class Subproblem:
         if self.compile_time is None:
             self.compile_time = wall
         self.solves += 1
-        st = sol.status
         # the QP solvers' time: Clarabel's setup (equilibration, KKT structure) and solve,
         # the whole call, where Clarabel's own solve_time leaves the setup out; and the
         # working-set attempt, whether it solved the QP or handed it to Clarabel
         solve_time = t_cl + t_as
-        iters = int(sol.attr.get("num_iters") or 0)
+        if fast is not None:
+            st, iters, (X, U, tf, nu, s_nodes, s_int, lam) = fast
+        else:
+            st = sol.status
+            iters = int(sol.attr.get("num_iters") or 0)
         if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             status = SubproblemStatus.SOLVED if st == cp.OPTIMAL else SubproblemStatus.INACCURATE
-            pv = sol.primal_vars
+            if fast is None:
+                pv = sol.primal_vars
 
-            def val(var):
-                return None if var is None else np.asarray(pv.get(var.id), float)
+                def val(var):
+                    return None if var is None else np.asarray(pv.get(var.id), float)
 
-            X, U, tf, nu = (val(v) for v in (self.X, self.U, self.tf, self.nu))
+                X, U, tf, nu = (val(v) for v in (self.X, self.U, self.tf, self.nu))
+                s_nodes = val(self.s) if self.s is not None else np.zeros((self.N, 0))
+                s_int = (val(self.s_int) if self.s_int is not None
+                         else np.zeros((self.N - 1, 0)))
+                lam = sol.dual_vars.get(self._dynamics.id)
             if any(v is None or v.shape == () and v.dtype == object
                    or not np.all(np.isfinite(v)) for v in (X, U, tf, nu)):
                 return SubproblemResult(SubproblemStatus.FAILED,
                                         f"Clarabel returned {st} without finite values",
                                         solve_time=solve_time, wall_time=wall, iterations=iters)
-            s_nodes = val(self.s) if self.s is not None else np.zeros((self.N, 0))
-            s_int = val(self.s_int) if self.s_int is not None else np.zeros((self.N - 1, 0))
-            lam = sol.dual_vars.get(self._dynamics.id)
             return SubproblemResult(status, st, X=X.reshape(self.N, self.n).copy(),
                                     U=U.reshape(self.N, self.m).copy(), tf=float(tf),
                                     nu=nu.reshape(self.N - 1, self.n).copy(),
@@ -410,6 +417,66 @@ class Subproblem:
         self._last = self._active = None
         return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel status {st}",
                                 solve_time=solve_time, wall_time=wall, iterations=iters)
+
+    #: solver statuses whose solution is read directly (any other goes through CVXPY)
+    _READ_STATUS = {"Solved": cp.OPTIMAL, "AlmostSolved": cp.OPTIMAL_INACCURATE}
+
+    def _read(self, raw, chain, inv):
+        """``(status, iterations, (X, U, tf, nu, s, s_int, lam))`` of a solved QP, read from
+        the solver's ``x`` and ``z`` by the index map of :meth:`_x_to_vars`, or None (other
+        statuses, or no such map): what ``chain.invert`` would give, to the bit, without its
+        0.6 ms per solve at N = 100 (a tenth of a wing-body iteration's time outside the
+        QP solvers)."""
+        st = self._READ_STATUS.get(str(raw.status))
+        if st is None or raw.x is None or raw.z is None:
+            return None
+        xmap = self._x_to_vars(chain, inv)
+        if xmap is None:
+            return None
+        x, z = np.asarray(raw.x, float), np.asarray(raw.z, float)
+        out = [x[idx] for idx in xmap[:-1]]
+        idx, sign = xmap[-1]
+        out.append(None if idx is None else sign * z[idx])
+        return st, int(raw.iterations or 0), out
+
+    def _x_to_vars(self, chain, inv):
+        """Index arrays into a solver solution: ``x[idx]`` is each variable this class reads
+        (X, U, t_f, nu, s, s_int, in their shapes) and ``sign * z[idx]`` the multipliers of
+        the dynamics, found once per compiled problem by inverting a probe solution whose
+        entries are their own positions (as :meth:`_c_to_b` probes ``c``); None if CVXPY's
+        inversion does more than select entries (then every solve is inverted by it)."""
+        if self._x_map is None:
+            from types import SimpleNamespace
+
+            rows, cols = self._last["data"]["A"].shape  # the solved QP's (same pattern)
+            probe = SimpleNamespace(status="Solved", x=np.arange(1.0, cols + 1.0),
+                                    z=np.arange(1.0, rows + 1.0), s=np.zeros(rows),
+                                    obj_val=0.0, solve_time=0.0, iterations=0)
+            sol = chain.invert(probe, inv)
+            pv = sol.primal_vars
+            maps, ok = [], True
+            for var, empty in ((self.X, None), (self.U, None), (self.tf, None),
+                               (self.nu, None), (self.s, (self.N, 0)),
+                               (self.s_int, (self.N - 1, 0))):
+                if var is None:
+                    maps.append(np.zeros(empty, dtype=int))
+                    continue
+                v = np.asarray(pv.get(var.id), float)
+                idx = np.rint(v).astype(int) - 1
+                ok &= bool(np.array_equal(v, idx + 1.0) and np.all(idx >= 0))
+                maps.append(idx)
+            lam = sol.dual_vars.get(self._dynamics.id)
+            if lam is None:
+                maps.append((None, 1.0))
+            else:
+                lam = np.asarray(lam, float)
+                idx = np.rint(np.abs(lam)).astype(int) - 1
+                sign = np.sign(lam)
+                ok &= bool(np.array_equal(np.abs(lam), idx + 1.0)
+                           and np.all(np.abs(sign) == 1.0))
+                maps.append((idx, sign))
+            self._x_map = maps if ok else False
+        return self._x_map or None
 
     def _remember(self, data, raw, chain, inv) -> None:
         """Keep a solved QP as the start of the next working-set attempt."""

@@ -158,3 +158,37 @@ def test_model_residuals_are_the_subproblem_virtual_controls_and_buffers():
     assert np.max(np.abs(res.nu)) > 1e-3 and np.max(buffers) > 1e-3  # both in play
     np.testing.assert_allclose(nu, res.nu, atol=1e-9)
     np.testing.assert_allclose(np.sort(s), np.sort(buffers), atol=1e-9)
+
+
+@pytest.mark.parametrize("norm", ["inf", "2"])
+def test_a_solution_read_by_index_equals_cvxpys_inversion(norm):
+    """Subproblem._read takes the variables and the dynamics multipliers straight from the
+    solver's x and z (index maps found once by inverting a probe); they equal CVXPY's own
+    chain.invert to the bit, with path-constraint buffers in play."""
+    import cvxpy as cp
+
+    spec = brachistochrone(path=True).freeze()
+    sol = sr.solve(spec, nodes=N, max_iterations=3, **OPTS)
+    assert sol.iterations == 3
+    sub, cached = get_subproblem(spec, N, "inf", sr.Options().interior_points, False)
+    assert cached
+    if norm == "2":  # the ball trust region: SOC rows, read the same way
+        sol = sr.solve(spec, nodes=N, max_iterations=3, trust_region_norm="2", **OPTS)
+        sub, _ = get_subproblem(spec, N, "2", sr.Options().interior_points, False)
+    last = sub._last
+    raw, chain, inv = last["raw"], last["chain"], last["inv"]
+    fast = sub._read(raw, chain, inv)
+    assert fast is not None and sub._x_map
+    full = chain.invert(raw, inv)
+    assert fast[0] == full.status == cp.OPTIMAL
+    X, U, tf, nu, s, s_int, lam = fast[2]
+    pv = full.primal_vars
+    for got, var in ((X, sub.X), (U, sub.U), (tf, sub.tf), (nu, sub.nu), (s, sub.s),
+                     (s_int, sub.s_int)):
+        np.testing.assert_array_equal(got, pv[var.id])
+    np.testing.assert_array_equal(lam, full.dual_vars[sub._dynamics.id])
+    assert np.max(np.abs(lam)) > 0
+    # a status it does not read goes through CVXPY
+    from types import SimpleNamespace
+    assert sub._read(SimpleNamespace(status="PrimalInfeasible", x=raw.x, z=raw.z),
+                     chain, inv) is None
