@@ -188,10 +188,10 @@ class Options:
         ``substeps`` on every grid of a grid continuation but the last (at most
         ``substeps``; the path points inside the intervals at most ``coarse_substeps - 1``);
         None: ``substeps`` on every grid. Only the last grid's integration is the answer;
-        a coarse grid's trajectory only starts the next one. With 4 instead of 8 the five
-        feasible seed cases took 13 % less time at N = 100 and 16 % less at N = 200, and
-        the 24 seeded random guesses of the robustness study a third less
-        (docs/algorithm.md, section 9, "Grid continuation").
+        a coarse grid's trajectory only starts the next one. With 4 instead of 8, the 24
+        seeded random guesses of ``problems.rizvi2012.robustness`` took 1715 iterations
+        and 64 s instead of 1811 and 97 s (docs/algorithm.md, section 9, "Grid
+        continuation").
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     trust_region_norm : {"inf", "2"}
