@@ -1,0 +1,67 @@
+"""The feasible seed cases one after the other: iterations per grid, objective, solve time
+and a fingerprint of the iteration history, for comparing two versions of the code.
+
+Each case is solved by ``problems.rizvi2012.study.solve_case`` (the study's clustered grid
+and initial guess) with the library's defaults, or with the options given as JSON. The
+fingerprint is a SHA-256 of every iteration's penalized cost, as exact floats: equal
+fingerprints mean histories identical to the bit, so a change that should not alter the
+path can be checked exactly, whatever the machine's speed. Times are wall times of the
+whole ``solve_case``; compare them only within one run, or side by side. Run:
+
+    python benchmarks/seed_cases.py [--nodes 100] [--options '{"coarse_substeps": null}']
+        [--cases WB_inf WR_inf]
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from problems.rizvi2012.cases import CASES  # noqa: E402
+from problems.rizvi2012.study import STUDY_OPTIONS, solve_case  # noqa: E402
+
+FEASIBLE = [c.name for c in CASES if not (c.vehicle == "WR" and c.heat_limit_MW == 5.0)]
+
+
+def fingerprint(sol) -> str:
+    """First 12 hex digits of the SHA-256 of the history's penalized costs (bit-exact)."""
+    h = hashlib.sha256()
+    for r in sol.history:
+        h.update(float(r.penalized_cost).hex().encode())
+    return h.hexdigest()[:12]
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--nodes", type=int, default=100)
+    p.add_argument("--options", default="{}", help="Options overrides as a JSON object")
+    p.add_argument("--cases", nargs="+", default=FEASIBLE,
+                   choices=[c.name for c in CASES])
+    args = p.parse_args(argv)
+    opts = STUDY_OPTIONS.replace(**json.loads(args.options))
+    by_name = {c.name: c for c in CASES}
+    total_it, total_t = 0, 0.0
+    for name in args.cases:
+        t0 = time.perf_counter()
+        sol, _ = solve_case(by_name[name], args.nodes, options=opts)
+        dt = time.perf_counter() - t0
+        grids = Counter(r.nodes for r in sol.history)
+        per_grid = " + ".join(f"{k} on {n}" for n, k in sorted(grids.items()))
+        total_it += sol.iterations
+        total_t += dt
+        print(f"{name:7s} {sol.status.name:12s} {sol.iterations:4d} iterations ({per_grid}), "
+              f"objective {sol.objective:.8f}, {dt:6.2f} s, history {fingerprint(sol)}",
+              flush=True)
+    print(f"total   {total_it} iterations, {total_t:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
