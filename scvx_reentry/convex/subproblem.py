@@ -452,7 +452,11 @@ class Subproblem:
             probe = SimpleNamespace(status="Solved", x=np.arange(1.0, cols + 1.0),
                                     z=np.arange(1.0, rows + 1.0), s=np.zeros(rows),
                                     obj_val=0.0, solve_time=0.0, iterations=0)
-            sol = chain.invert(probe, inv)
+            try:
+                sol = chain.invert(probe, inv)
+            except Exception:  # an inversion that needs more than x and z: CVXPY's own
+                self._x_map = False
+                return None
             pv = sol.primal_vars
             maps, ok = [], True
             for var, empty in ((self.X, None), (self.U, None), (self.tf, None),
@@ -461,12 +465,17 @@ class Subproblem:
                 if var is None:
                     maps.append(np.zeros(empty, dtype=int))
                     continue
-                v = np.asarray(pv.get(var.id), float)
+                if pv.get(var.id) is None:
+                    ok = False
+                    break
+                v = np.asarray(pv[var.id], float)
                 idx = np.rint(v).astype(int) - 1
                 ok &= bool(np.array_equal(v, idx + 1.0) and np.all(idx >= 0))
                 maps.append(idx)
             lam = sol.dual_vars.get(self._dynamics.id)
-            if lam is None:
+            if not ok:
+                pass
+            elif lam is None:
                 maps.append((None, 1.0))
             else:
                 lam = np.asarray(lam, float)

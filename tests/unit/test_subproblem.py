@@ -192,3 +192,16 @@ def test_a_solution_read_by_index_equals_cvxpys_inversion(norm):
     from types import SimpleNamespace
     assert sub._read(SimpleNamespace(status="PrimalInfeasible", x=raw.x, z=raw.z),
                      chain, inv) is None
+
+
+def test_without_the_index_maps_cvxpy_inverts_every_solve_to_the_same_history():
+    spec = brachistochrone(path=True).freeze()
+    fast = sr.solve(spec, nodes=N, **OPTS)
+    sub, _ = get_subproblem(spec, N, "inf", sr.Options().interior_points, False)
+    assert sub._x_map
+    sub._x_map = False  # as if the chain did more than select entries
+    assert sub._read(sub._last["raw"], sub._last["chain"], sub._last["inv"]) is None
+    slow = sr.solve(spec, nodes=N, **OPTS)
+    assert [r.penalized_cost for r in slow.history] == [r.penalized_cost
+                                                         for r in fast.history]
+    np.testing.assert_array_equal(slow.X, fast.X)
