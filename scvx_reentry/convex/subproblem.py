@@ -27,6 +27,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from enum import Enum
+from types import SimpleNamespace
 
 import cvxpy as cp
 import numpy as np
@@ -446,46 +447,33 @@ class Subproblem:
         entries are their own positions (as :meth:`_c_to_b` probes ``c``); None if CVXPY's
         inversion does more than select entries (then every solve is inverted by it)."""
         if self._x_map is None:
-            from types import SimpleNamespace
-
-            rows, cols = self._last["data"]["A"].shape  # the solved QP's (same pattern)
-            probe = SimpleNamespace(status="Solved", x=np.arange(1.0, cols + 1.0),
-                                    z=np.arange(1.0, rows + 1.0), s=np.zeros(rows),
-                                    obj_val=0.0, solve_time=0.0, iterations=0)
-            try:
-                sol = chain.invert(probe, inv)
-            except Exception:  # an inversion that needs more than x and z: CVXPY's own
-                self._x_map = False
-                return None
-            pv = sol.primal_vars
-            maps, ok = [], True
-            for var, empty in ((self.X, None), (self.U, None), (self.tf, None),
-                               (self.nu, None), (self.s, (self.N, 0)),
-                               (self.s_int, (self.N - 1, 0))):
-                if var is None:
-                    maps.append(np.zeros(empty, dtype=int))
-                    continue
-                if pv.get(var.id) is None:
-                    ok = False
-                    break
-                v = np.asarray(pv[var.id], float)
-                idx = np.rint(v).astype(int) - 1
-                ok &= bool(np.array_equal(v, idx + 1.0) and np.all(idx >= 0))
-                maps.append(idx)
-            lam = sol.dual_vars.get(self._dynamics.id)
-            if not ok:
-                pass
-            elif lam is None:
-                maps.append((None, 1.0))
-            else:
-                lam = np.asarray(lam, float)
-                idx = np.rint(np.abs(lam)).astype(int) - 1
-                sign = np.sign(lam)
-                ok &= bool(np.array_equal(np.abs(lam), idx + 1.0)
-                           and np.all(np.abs(sign) == 1.0))
-                maps.append((idx, sign))
-            self._x_map = maps if ok else False
+            self._x_map = self._probe_positions(chain, inv) or False
         return self._x_map or None
+
+    def _probe_positions(self, chain, inv):
+        """The maps of :meth:`_x_to_vars`, or None."""
+        rows, cols = self._last["data"]["A"].shape  # the solved QP's (same pattern)
+        probe = SimpleNamespace(status="Solved", x=np.arange(1.0, cols + 1.0),
+                                z=np.arange(1.0, rows + 1.0), s=np.zeros(rows),
+                                obj_val=0.0, solve_time=0.0, iterations=0)
+        try:
+            sol = chain.invert(probe, inv)
+        except Exception:  # an inversion that needs more than x and z
+            return None
+        maps = []
+        for var, empty in ((self.X, None), (self.U, None), (self.tf, None),
+                           (self.nu, None), (self.s, (self.N, 0)),
+                           (self.s_int, (self.N - 1, 0))):
+            if var is None:
+                maps.append(np.zeros(empty, dtype=int))
+                continue
+            found = _positions(sol.primal_vars.get(var.id))
+            if found is None or np.any(found[1] < 0):
+                return None
+            maps.append(found[0])
+        lam = sol.dual_vars.get(self._dynamics.id)
+        found = (None, 1.0) if lam is None else _positions(lam)
+        return None if found is None else maps + [found]
 
     def _remember(self, data, raw, chain, inv) -> None:
         """Keep a solved QP as the start of the next working-set attempt."""
@@ -577,6 +565,19 @@ class Subproblem:
         dc = (np.asarray(self.P["c"].value, float) - last["c"]).ravel()
         b[rows] += signs * dc
         return self._active.solve(b)
+
+
+def _positions(v):
+    """``(idx, sign)`` with ``v == sign * (idx + 1)`` entrywise, for the values ``v`` of a
+    probe whose entries were their own positions plus one; None if ``v`` is not that."""
+    if v is None:
+        return None
+    v = np.asarray(v, float)
+    idx = np.rint(np.abs(v)).astype(int) - 1
+    sign = np.sign(v)
+    if not (np.array_equal(np.abs(v), idx + 1.0) and np.all(idx >= 0)):
+        return None
+    return idx, sign
 
 
 _CACHE: dict[tuple, Subproblem] = {}
