@@ -27,6 +27,11 @@ def test_page_counts_successes_and_reports_the_ipopt_polish_and_the_stages(tmp_p
     assert "**2 of 2** runs" in text and "10: 799.2 km -> 1: 543.1 km" in text
     assert "run 3 (linear): max_iterations: stalled" in text
     assert (tmp_path / "figures" / "rizvi2012" / "robustness.png").exists()
+    assert text.startswith("# Robust convergence from 4 initial guesses")
+    assert "with the study's options (library defaults) from random" in text
+    changed = write_docs({"WB_1": (case, direct)}, tmp_path, "cmd", 7, "abc1234",
+                         {"coarse_substeps": None}).read_text()
+    assert "library defaults) changed by `coarse_substeps = None`" in changed
 
 
 def test_one_polished_run_is_described_in_the_singular(tmp_path):
@@ -36,3 +41,27 @@ def test_one_polished_run_is_described_in_the_singular(tmp_path):
     text = write_docs({"WB_1": (case, rows)}, tmp_path, "cmd", 2012, "abc1234").read_text()
     assert "IPOPT was started from the run that converged outside 0.5 %" in text
     assert f"From it IPOPT stays more than 0.5 % below the reference ({0.975 * ref:.1f} km)" in text
+
+
+def test_options_given_as_json_reach_every_series(monkeypatch, tmp_path):
+    """``--options`` changes the study's options for the direct and the continued series."""
+    from problems.rizvi2012 import robustness
+
+    seen = []
+
+    def fake_run(case, guesses, seed, continuation=False, ipopt_check=False,
+                 options=robustness.STUDY_OPTIONS):
+        seen.append((case.name, continuation, options.coarse_substeps, options.substeps))
+        return []
+
+    monkeypatch.setattr(robustness, "run", fake_run)
+    monkeypatch.setattr(robustness, "write_docs", lambda *a, **k: tmp_path / "r.md")
+    robustness.main(["--cases", "WB_inf", "--continuation", "WB_1", "--guesses", "1",
+                     "--options", '{"coarse_substeps": null}', "--out", str(tmp_path)])
+    assert seen == [("WB_inf", False, None, 8), ("WB_1", True, None, 8)]
+    # in worker processes too: the changes travel as a dict (Options does not pickle)
+    seen.clear()
+    import pickle
+    task = (robustness.CASES[0], 1, 7, False, False, {"coarse_substeps": None})
+    robustness._task(pickle.loads(pickle.dumps(task)))
+    assert seen == [("WB_inf", False, None, 8)]
