@@ -367,10 +367,7 @@ class Subproblem:
                 t_cl = time.perf_counter() - t_cl
                 self._remember(data, raw, chain, inv)
                 self._active = None
-            fast = self._read(raw, chain, inv)
-            # the solution of the original problem, without evaluating its objective
-            # (Problem.unpack_results would, reading every Parameter densely)
-            sol = chain.invert(raw, inv) if fast is None else None
+            st, iters, values = self._read(raw, chain, inv) or self._invert(raw, chain, inv)
         except cp.error.SolverError as exc:
             self._last = self._active = None
             return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel solver error: {exc}",
@@ -383,24 +380,9 @@ class Subproblem:
         # the whole call, where Clarabel's own solve_time leaves the setup out; and the
         # working-set attempt, whether it solved the QP or handed it to Clarabel
         solve_time = t_cl + t_as
-        if fast is not None:
-            st, iters, (X, U, tf, nu, s_nodes, s_int, lam) = fast
-        else:
-            st = sol.status
-            iters = int(sol.attr.get("num_iters") or 0)
         if st in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             status = SubproblemStatus.SOLVED if st == cp.OPTIMAL else SubproblemStatus.INACCURATE
-            if fast is None:
-                pv = sol.primal_vars
-
-                def val(var):
-                    return None if var is None else np.asarray(pv.get(var.id), float)
-
-                X, U, tf, nu = (val(v) for v in (self.X, self.U, self.tf, self.nu))
-                s_nodes = val(self.s) if self.s is not None else np.zeros((self.N, 0))
-                s_int = (val(self.s_int) if self.s_int is not None
-                         else np.zeros((self.N - 1, 0)))
-                lam = sol.dual_vars.get(self._dynamics.id)
+            X, U, tf, nu, s_nodes, s_int, lam = values
             if any(v is None or v.shape == () and v.dtype == object
                    or not np.all(np.isfinite(v)) for v in (X, U, tf, nu)):
                 return SubproblemResult(SubproblemStatus.FAILED,
@@ -439,6 +421,25 @@ class Subproblem:
         idx, sign = xmap[-1]
         out.append(None if idx is None else sign * z[idx])
         return st, int(raw.iterations or 0), out
+
+    def _invert(self, raw, chain, inv):
+        """:meth:`_read`'s answer through CVXPY's ``chain.invert``, for any status (the
+        values None unless solved), without evaluating the objective
+        (``Problem.unpack_results`` would, reading every Parameter densely)."""
+        sol = chain.invert(raw, inv)
+        iters = int(sol.attr.get("num_iters") or 0)
+        if sol.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            return sol.status, iters, None
+        pv = sol.primal_vars
+
+        def val(var):
+            return None if var is None else np.asarray(pv.get(var.id), float)
+
+        X, U, tf, nu = (val(v) for v in (self.X, self.U, self.tf, self.nu))
+        s_nodes = val(self.s) if self.s is not None else np.zeros((self.N, 0))
+        s_int = val(self.s_int) if self.s_int is not None else np.zeros((self.N - 1, 0))
+        return sol.status, iters, [X, U, tf, nu, s_nodes, s_int,
+                                   sol.dual_vars.get(self._dynamics.id)]
 
     def _x_to_vars(self, chain, inv):
         """Index arrays into a solver solution: ``x[idx]`` is each variable this class reads
