@@ -503,11 +503,16 @@ def evaluate_goals(data: dict) -> list[dict]:
         gap = 100.0 * (s["objective"] - qs["objective"]) / abs(qs["objective"])
         ok = ratio <= GOAL_RATIO and gap >= -GOAL_GAP and ss["success"] and qs["success"]
         oks.append(ok)
-        parts.append(f"{p}: {ss['median_s']:.2f} s / {qs['median_s']:.2f} s = **{ratio:.1f}x**, "
+        parts.append(f"{p}: {ss['median_s']:.2f} s / {qs['median_s']:.2f} s = **{ratio:.1f}x** "
+                     f"(against the IPOPT calls alone, {qs['ipopt_s']:.2f} s: "
+                     f"{ss['median_s'] / qs['ipopt_s']:.1f}x), "
                      f"crossrange {s['objective']:.2f} vs {qs['objective']:.2f} km, gap **{gap:+.3f} %**"
                      + ("" if ss["success"] and qs["success"] else f" ({ss['status']} / {qs['status']})"))
     goals.append(dict(goal=f"(1) per solve at N = {GOAL_N}: scvx time / peer time <= {GOAL_RATIO:g}, "
-                           f"crossrange within {GOAL_GAP:g} % of the peer's or better (gap = (scvx - peer) / peer)",
+                           f"crossrange within {GOAL_GAP:g} % of the peer's or better (gap = (scvx - peer) / peer); "
+                           "the verdict takes the peer's whole solve, which builds its CasADi graphs and "
+                           "`nlpsol` objects every time (the like-for-like comparison with scvx's cached "
+                           "compile is the one against the IPOPT calls alone, in parentheses)",
                       value="; ".join(parts) or "needs scvx and the peer at N = 100", verdict=verdict(oks)))
     # (2)
     parts, oks = [], []
@@ -709,7 +714,11 @@ def render(data: dict, out: Path) -> Path:
         "script's own path (`first_guess`: forward simulation at alpha = 12 deg, bank -30 deg, with mesh "
         "continuation 50 -> 100 -> 200 -> N) tried and reported as a fallback. **peer time** = wall time of "
         "`solve_case` (CasADi graphs, `nlpsol` creation, every stage's IPOPT, unpacking; no guess generation), "
-        "median of R; *IPOPT* = the IPOPT calls alone; iterations = of the last stage (all stages). The grids "
+        "median of R; *IPOPT* = the IPOPT calls alone (CasADi's function evaluations included). Building the "
+        "graphs and `nlpsol` objects is the peer's counterpart of scvx's compile, which scvx caches and leaves "
+        "out of its solve time, so *scvx / IPOPT calls* is the like-for-like ratio for repeated solves of one "
+        "structure, *scvx / peer time* the one for a peer that rebuilds its NLP for every solve, as "
+        "`solve_case` does. Iterations = of the last stage (all stages). The grids "
         "differ: scvx is first-order-hold on clustered nodes (seed cases), the peer Hermite-Simpson on uniform "
         "intervals, so part of the objective gap is discretization error.")
     L.append(
@@ -762,27 +771,28 @@ def render(data: dict, out: Path) -> Path:
         sidx = {(r["problem"], r["N"]): r for r in scvx}
         L.append("| problem | N (intervals) | stages | status | IPOPT iterations | peer solve [s] (min–max) | IPOPT [s] | "
                  "objective | re-integrated | terminal errors (re-integration) | peak RSS [MB] (after imports) | "
-                 "scvx / peer time | objective gap (scvx − peer) |")
-        L.append("|---|---:|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|")
+                 "scvx / peer time | scvx / IPOPT calls | objective gap (scvx − peer) |")
+        L.append("|---|---:|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|")
         for q in peer:
             ps = peer_stats(q)
             s = sidx.get((q["problem"], q["N"]))
-            ratio = gap = "–"
+            ratio = ratio_ipopt = gap = "–"
             if s is not None:
                 ss = scvx_stats(s)
                 ratio = f"{ss['median_s'] / ps['median_s']:.1f}x"
+                ratio_ipopt = f"{ss['median_s'] / ps['ipopt_s']:.1f}x"
                 gap = f"{100 * (s['objective'] - ps['objective']) / abs(ps['objective']):+.4f} %"
             L.append(f"| {q['problem']} | {q['N']} ({q['n_intervals']}) | {ps['stages']} | {ps['status']} | "
                      f"{ps['iterations']} ({ps['iterations_total']}) | "
                      f"{ps['median_s']:.2f} ({ps['min_s']:.2f}–{ps['max_s']:.2f}) | {ps['ipopt_s']:.2f} | "
                      f"{ps['objective']:.5f} | {_f(q['check'].get('objective_reint'), '{:.5f}')} | "
                      f"{_err_text(q['check'].get('terminal', {}))} | {q['rss_peak_mb']:.0f} ({q['rss_import_mb']:.0f}) | "
-                     f"{ratio} | {gap} |")
+                     f"{ratio} | {ratio_ipopt} | {gap} |")
             if q.get("fallback"):
                 fb = q["fallback"]
                 L.append(f"| ↳ fallback (own guess + mesh continuation) | | "
                          f"{' -> '.join(str(x['N']) for x in fb['stages'])} | {fb['status']} | {fb['iterations']} | "
-                         f"{fb['wall_s']:.2f} | | {fb['objective']:.5f} | | | | | |")
+                         f"{fb['wall_s']:.2f} | | {fb['objective']:.5f} | | | | | | |")
         guesses = sorted({q["guess"] for q in peer})
         L.append(f"\nPeer initial guess: {'; '.join(guesses)}.\n")
     else:
