@@ -10,10 +10,12 @@ change, the new solution is that of the equality-constrained QP
 whose KKT matrix ``[[P, A_E'], [A_E, 0]]`` is the same for every correction: it is
 factorized once and each correction costs a few triangular solves instead of an
 interior-point solve (about 25 factorizations). When the active set does change (in the
-seed study, usually by one or two bounds of the trust-region box), a primal working-set
-method (Nocedal & Wright, Numerical Optimization, Algorithm 16.3, here adding many
-violated inequalities at once, those that share no variable, or dropping the most
-negative multiplier) moves to the new one with a few more factorizations. This is
+seed study, usually by one or two bounds of the trust-region box), a working-set method
+moves to the new one with a few more factorizations: while the point is infeasible it
+adds many violated inequalities at once (those that share no variable); from the first
+feasible point on it is the primal method of Nocedal & Wright (Numerical Optimization,
+Algorithm 16.3): every inequality with a negative multiplier leaves, and the point steps
+towards the new solution up to the first inequality in its way, which enters. This is
 the second-order correction of SQP methods, which starts from the working set of the step
 it corrects (ibid., section 18.3). A result is used only if it meets the KKT conditions
 of the full QP (primal feasibility, multipliers of the active inequalities >= 0), so it is
@@ -123,10 +125,13 @@ class ActiveSetQP:
     The working set starts as the active set of the earlier solution ``(s, z)``, its rows
     with a multiplier above the dual tolerance (:meth:`active_rows`). Each
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
-    the set does not change), adds the inequalities the new point violates (of those on
-    the same variables, the most violated: :meth:`_separable`) or else drops
-    the active inequality with the most negative multiplier, for at most ``MAX_CHANGES``
-    changes (none when more than ``MAX_MOVES`` inequalities would have to move). The
+    the set does not change) and changes the set, for at most ``MAX_CHANGES`` changes
+    (none when more than ``MAX_MOVES`` inequalities would have to move): while no KKT
+    point has been feasible, the inequalities the new point violates enter (of those on
+    the same variables, the most violated: :meth:`_separable`); at a feasible one, every
+    active inequality with a negative multiplier leaves, and from then on the point moves
+    from the last feasible one towards each new KKT point only up to the first inequality
+    it would violate, which enters (a primal step: every point stays feasible). The
     answer is returned only when it meets the KKT conditions of the full QP (equality
     rows to ``TOL_EQ``, inequalities to ``TOL``, multipliers >= ``-TOL_DUAL``), so it is
     the QP's solution; otherwise None and the caller solves with Clarabel.
@@ -292,6 +297,7 @@ class ActiveSetQP:
         t0 = time.perf_counter()
         scale_b = 1.0 + np.max(np.abs(b), initial=0.0)
         bad_counts = []
+        x_feasible = None  # the last feasible point, once a KKT point was feasible
         for change in range(self.MAX_CHANGES + 1):
             x, y = self._kkt_point(b)
             if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
@@ -316,21 +322,27 @@ class ActiveSetQP:
                                 f"violated inequalities, {n_bad - violated.size} negative "
                                 "multipliers)")
                 return None
-            if not violated.size and change + n_bad > self.MAX_CHANGES:
-                # one row leaves per change: more negative multipliers than changes left.
-                # On the seed cases at N = 400 such attempts ran to MAX_CHANGES and
-                # failed (each change a refactorization, ~10 ms there); leaving now gave
-                # the same histories, to the bit, at N = 100, 200 and 400
-                self.refusal = (f"{n_bad} negative multipliers after {change} changes, "
-                                f"{self.MAX_CHANGES - change} changes left")
-                return None
             active = self.active
-            if violated.size:
+            if violated.size and x_feasible is not None:
+                # a primal step from the feasible point towards x, up to the first
+                # inequality it would cross, which enters
+                s0 = np.maximum((b - self.A @ x_feasible)[violated], 0.0)
+                alpha = s0 / (s0 - slack[violated])
+                first = int(np.argmin(alpha))
+                x_feasible = x_feasible + alpha[first] * (x - x_feasible)
+                active = np.concatenate([active, violated[first:first + 1]])
+            elif violated.size:
                 active = np.concatenate([active, self._separable(violated, slack, b)])
-            else:  # the most negative multiplier's inequality leaves (one at a time:
-                # dropping all at once sent heat-limited N = 200 points outside
-                # thousands of rows, and Clarabel solved 11 of 17 corrections)
-                active = np.delete(active, int(np.argmin(ya)))
+            else:
+                # a feasible point: every inequality with a negative multiplier leaves
+                # at once. Dropping them one per change (a refactorization each) ran
+                # out of changes where a heat-limited arc moved by a few intervals
+                # (20-29 interior path-constraint rows on the wing-body at 1 MW/m^2 at
+                # N = 400, each such QP then solved by Clarabel at 0.3 s); dropping
+                # them all and jumping to the new KKT point instead left it outside
+                # thousands of rows. The primal steps that follow keep it feasible
+                x_feasible = x
+                active = np.delete(active, np.flatnonzero(negative))
             if self.zero + active.size >= self.n:
                 self.refusal = f"a vertex after {change + 1} changes"
                 return None  # a vertex or over-determined: Clarabel's job

@@ -262,20 +262,66 @@ def test_working_set_gives_up_only_without_progress():
     assert no_progress(late[:-1], 10)
 
 
-def test_more_negative_multipliers_than_changes_left_is_refused_at_once():
+def test_every_negative_multiplier_leaves_in_one_change():
     """From a set where all six bounds x_i <= 1 are active (the solution for q = -3), a
-    new q = 1 makes all six multipliers negative: one row leaves per change, so with 5
-    changes allowed the method refuses before its first change; with the default it drops
-    them and solves (x = -1)."""
+    new q = 1 makes all six multipliers negative at a feasible point: they leave together,
+    and one change solves the QP (x = -1), even with a single change allowed."""
     n = 6
     P, A, b = sp.eye(n, format="csc"), sp.eye(n, format="csc"), np.ones(n)
     act = ActiveSetQP(P, np.ones(n), A, b, 0, n, np.zeros(n), np.full(n, 2.0))
     assert act.active.size == n
-    act.MAX_CHANGES = n - 1
-    assert act.solve(b) is None
-    assert act.refusal == f"{n} negative multipliers after 0 changes, {n - 1} changes left"
-    act.MAX_CHANGES = ActiveSetQP.MAX_CHANGES
+    act.MAX_CHANGES = 1
     out = act.solve(b)
     assert out is not None, act.refusal
+    assert out.iterations == 1
     np.testing.assert_allclose(out.x, -np.ones(n), atol=1e-9)
     assert act.active.size == 0
+
+
+def _clarabel(P, q, A, b, nonneg):
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    return clarabel.DefaultSolver(P, q, A, b, [clarabel.NonnegativeConeT(nonneg)],
+                                  settings).solve()
+
+
+def test_after_the_drop_the_point_steps_only_to_the_first_row_in_its_way():
+    """min 1/2|x|^2 + q.x, x <= 1, x0 + x1 <= 1.5, -(x2 + x3) <= 1. For q = -3 the bounds
+    of x2..x5 and the first coupling row are active. For the new q the bounds' multipliers
+    are negative: they leave, and the new KKT point (x2 = x3 = -1) would cross the second
+    coupling row; the primal step stops on it (x2 = x3 = -0.5), the row enters, and the
+    next KKT point is the QP's solution, as Clarabel's."""
+    n = 6
+    rows = np.vstack([np.eye(n), [1, 1, 0, 0, 0, 0], [0, 0, -1, -1, 0, 0]])
+    A, b, P = sp.csc_matrix(rows), np.concatenate([np.ones(n), [1.5, 1.0]]), sp.eye(n, format="csc")
+    start = _clarabel(P, -3.0 * np.ones(n), A, b, n + 2)
+    act = ActiveSetQP(P, np.array([-3.0, -3.0, 1.0, 1.0, 1.0, 1.0]), A, b, 0, n + 2,
+                      np.array(start.s), np.array(start.z))
+    np.testing.assert_array_equal(act.active, [2, 3, 4, 5, 6])
+    out = act.solve(b)
+    assert out is not None, act.refusal
+    assert out.iterations == 2  # the four bounds leave; the row in the step's way enters
+    np.testing.assert_array_equal(act.active, [6, 7])
+    ref = _clarabel(P, act.q, A, b, n + 2)
+    np.testing.assert_allclose(out.x, ref.x, atol=1e-7)
+    np.testing.assert_allclose(out.x, [0.75, 0.75, -0.5, -0.5, -1.0, -1.0], atol=1e-9)
+
+
+def test_a_replay_of_recorded_attempts_gives_the_live_outcomes():
+    """benchmarks/working_set_replay.py: the attempts recorded during a solve, replayed
+    with this tree's ActiveSetQP, are solved or refused as they were in the solve, and
+    every refusal says why."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "working_set_replay.py"
+    spec = importlib.util.spec_from_file_location("working_set_replay", path)
+    replay = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(replay)
+    model = brachistochrone().freeze()
+    events = replay.record_events(lambda: sr.solve(model, nodes=21))
+    live = [e[3] for e in events if e[0] == "solve"]
+    assert sum(live) > 0
+    seconds, results, refusals = replay.replay_events(ActiveSetQP, events)
+    assert [r is not None for r in results] == live
+    assert all((r is None) == bool(why) for r, why in zip(results, refusals))
