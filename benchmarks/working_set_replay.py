@@ -5,7 +5,8 @@ A change of the working-set method changes which QPs the SCvx loop meets (a QP i
 solves, Clarabel solved before, to a slightly different point), so comparing two
 versions by whole solves mixes the method with the path. This script records every
 ``ActiveSetQP.build`` (the QP data and the earlier solution it starts from) and every
-``ActiveSetQP.solve`` (the constraint vector) of the solves, then replays that sequence
+``ActiveSetQP.solve`` (the constraint vector) of the solves (made with this tree's code,
+whatever ``PYTHONPATH`` says), then replays that sequence
 with the ``ActiveSetQP`` of a source tree (``--root``, default this one), the
 factorization of the last one built reused as in the loop. It prints the time of the
 replay (best of ``--repeats``), how many attempts were solved, their working-set changes

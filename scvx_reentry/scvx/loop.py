@@ -164,8 +164,15 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     timing["first_linearize_s"] = timings[0]["first_linearize_s"]
     timing["grids"] = stages
     steps = " -> ".join(f"{st['iterations']} on N = {st['nodes']}" for st in stages)
-    return replace(sol, history=tuple(history), timing=timing,
-                   message=f"{sol.message} (grid continuation: {steps})")
+    message = f"{sol.message} (grid continuation: {steps})"
+    infeasible = [st["nodes"] for st in stages[:-1] if st["status"] == Status.INFEASIBLE.name]
+    if sol.status is Status.INFEASIBLE and infeasible:
+        # the finer grids started where that grid stopped: from a poor guess a coarse grid
+        # can stall in a region a solve from the guess avoids (docs/troubleshooting.md)
+        message += (f"; the N = {infeasible[0]} grid ended INFEASIBLE and the finer ones "
+                    "started from its trajectory: solve again with grid_continuation=False "
+                    "to test the problem from the guess itself")
+    return replace(sol, history=tuple(history), timing=timing, message=message)
 
 
 def _model_quadratic(chol: np.ndarray, dZ: np.ndarray, dtf: float, n: int) -> float:

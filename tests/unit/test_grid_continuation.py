@@ -105,6 +105,11 @@ def test_an_infeasible_coarse_grid_hands_on_its_penalty_weights():
     assert [g["status"] for g in sol.timing["grids"]] == ["INFEASIBLE", "INFEASIBLE"]
     assert "raising the penalty weights from 30 to 300" in sol.message
     assert "(on the N = 51 grid)" in sol.message
+    # and says how to test the verdict from the guess itself
+    assert sol.message.endswith("the N = 51 grid ended INFEASIBLE and the finer ones started "
+                                "from its trajectory: solve again with "
+                                "grid_continuation=False to test the problem from the guess "
+                                "itself")
     fine = [r for r in sol.history if r.nodes == 101]
     direct = sr.solve(m, nodes=101, grid_continuation=False)
     assert direct.status is sr.Status.INFEASIBLE and "(on the N" not in direct.message
