@@ -127,12 +127,15 @@ _HANDED_ON = (Status.CONVERGED, Status.INFEASIBLE)
 def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, params: dict,
                        guess) -> Solution:
     """Solve on each grid in turn (coarsest first), each from the previous solution and
-    its quasi-Newton blocks (and penalty weights, if it ended INFEASIBLE), the coarse grids
+    its quasi-Newton blocks (and penalty weights, if it ended INFEASIBLE at a stationary
+    point; after an INFEASIBLE verdict of the stall test or of a collapsed trust region
+    the next grid starts from ``guess`` again, with none of them), the coarse grids
     with ``Options.coarse_grid()`` (``tol_cost_coarse``, ``coarse_substeps``), and return
     the last grid's solution with the whole history (iterations numbered across the grids,
     each record carrying its grid size ``nodes``), the times summed over the grids and
     ``timing['grids']``, one summary per grid."""
     history, stages, timings = [], [], []
+    infeasible_handed_on = []  # the grids that ended INFEASIBLE and started the next one
     start, sol, curvature, penalty = guess, None, None, None
     coarse = opts.coarse_grid()
     for i, grid in enumerate(grids):
@@ -149,14 +152,25 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
                            objective=sol.objective, total_s=sol.timing["total_s"]))
         if sol.status is Status.INTERRUPTED:
             break
-        start = sol if sol.status in _HANDED_ON else guess
+        # an INFEASIBLE grid hands on its trajectory only if its verdict came at a
+        # stationary point. A verdict of the stall test (iterates still moving, slowly)
+        # is weaker evidence: from a poor guess a coarse grid can crawl in a region that
+        # a solve from the guess avoids (WB 1.0 continuation run 19 of docs/robustness.md
+        # ended INFEASIBLE at 69 km that way, and converges to 799.2 km from the guess on
+        # the next grid), so the next grid starts from the guess again
+        handed_on = sol.status in _HANDED_ON and not (
+            sol.status is Status.INFEASIBLE and loop.infeasible_verdict != "stationary")
+        start = sol if handed_on else guess
+        if handed_on and sol.status is Status.INFEASIBLE and not last:
+            infeasible_handed_on.append(grid.N)
         # the quasi-Newton blocks go with the trajectory they were learnt on
         curvature = (refined_blocks(loop.bfgs.B, grid.tau, grids[i + 1].tau)
-                     if not last and sol.status in _HANDED_ON else None)
+                     if not last and handed_on else None)
         # an infeasible grid also hands on its penalty weights and the infeasibility it
         # measured before raising them last: the finer grid repeats the test at those
         # weights instead of climbing to them again
-        penalty = loop.penalty_state() if sol.status is Status.INFEASIBLE else None
+        penalty = (loop.penalty_state() if handed_on and sol.status is Status.INFEASIBLE
+                   else None)
     timing = dict(sol.timing)
     for key in ("total_s", "compile_s", "build_s"):
         timing[key] = float(sum(t[key] for t in timings))
@@ -165,13 +179,12 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     timing["grids"] = stages
     steps = " -> ".join(f"{st['iterations']} on N = {st['nodes']}" for st in stages)
     message = f"{sol.message} (grid continuation: {steps})"
-    infeasible = [st["nodes"] for st in stages[:-1] if st["status"] == Status.INFEASIBLE.name]
-    if sol.status is Status.INFEASIBLE and infeasible:
+    if sol.status is Status.INFEASIBLE and infeasible_handed_on:
         # the finer grids started where that grid stopped: from a poor guess a coarse grid
         # can stall in a region a solve from the guess avoids (docs/troubleshooting.md)
-        message += (f"; the N = {infeasible[0]} grid ended INFEASIBLE and the finer ones "
-                    "started from its trajectory: solve again with grid_continuation=False "
-                    "to test the problem from the guess itself")
+        message += (f"; the N = {infeasible_handed_on[0]} grid ended INFEASIBLE and the "
+                    "finer ones started from its trajectory: solve again with "
+                    "grid_continuation=False to test the problem from the guess itself")
     return replace(sol, history=tuple(history), timing=timing, message=message)
 
 
@@ -224,6 +237,9 @@ class _Loop:
         self.bfgs = BlockBFGS(K, initial_block(spec.n, spec.m, opts.hessian_initial,
                                                opts.control_smoothing), curvature)
         self.zero_chol = np.zeros((K, d, d))
+        # how the last infeasibility test was reached: "stationary", "stalled" or
+        # "collapsed" (the grid continuation hands an INFEASIBLE grid on only at the first)
+        self.infeasible_verdict: str | None = None
         self.t_start = time.perf_counter()
 
     def _linearize(self, ref: Reference, evaluated: Linearization | None = None) -> Linearization:
@@ -425,9 +441,11 @@ class _Loop:
                         return self._finish(Status.CONVERGED, f"converged in {it} iterations",
                                             lin, res)
                     if not feasible:
-                        why = ("stationary" if small else
-                               f"stalled for {opts.stall_iterations} iterations" if stalled
-                               else "trust region collapsed")
+                        verdict = "stationary" if small else "stalled" if stalled else "collapsed"
+                        self.infeasible_verdict = verdict
+                        why = {"stationary": "stationary",
+                               "stalled": f"stalled for {opts.stall_iterations} iterations",
+                               "collapsed": "trust region collapsed"}[verdict]
                         w = max(self.w_virtual, self.w_buffer)
                         prev = self.infeasible_measure
                         if accepted:

@@ -5,6 +5,7 @@ import pytest
 
 import scvx_reentry as sr
 from problems.brachistochrone import brachistochrone, cycloid
+from scvx_reentry.scvx.loop import _Loop
 from scvx_reentry.transcription.grid import Grid, continuation_sizes
 
 
@@ -154,3 +155,29 @@ def test_coarse_grid_options():
     assert sr.Options(tol_cost=1e-3).coarse_grid().tol_cost == 1e-3  # never tighter
     with pytest.raises(sr.OptionsError, match="coarse_substeps"):
         sr.Options(coarse_substeps=0)
+
+
+def test_a_coarse_grid_infeasible_by_the_stall_test_hands_on_the_guess(monkeypatch):
+    """An INFEASIBLE verdict reached at a stationary point hands the coarse trajectory,
+    weights and curvature on; one of the stall test (relabelled here on the rush problem,
+    whose coarse grid ends at a stationary point) does not: the fine grid then starts
+    from the guess with the defaults, so its history is that of a direct solve."""
+    m = brachistochrone("brachistochrone-rush")
+    m.final_time(bounds=(0.1, 1.0), guess=1.0)
+    m.minimize(m.tf)
+    run = _Loop.run
+
+    def stalled_coarse(self):
+        sol = run(self)
+        if self.grid.N == 51:
+            assert self.infeasible_verdict == "stationary"
+            self.infeasible_verdict = "stalled"
+        return sol
+
+    monkeypatch.setattr(_Loop, "run", stalled_coarse)
+    sol = sr.solve(m, nodes=101)
+    assert [g["status"] for g in sol.timing["grids"]] == ["INFEASIBLE", "INFEASIBLE"]
+    direct = sr.solve(m, nodes=101, grid_continuation=False)
+    fine = [r.penalized_cost for r in sol.history if r.nodes == 101]
+    assert fine == [r.penalized_cost for r in direct.history]
+    assert "finer ones started from its trajectory" not in sol.message
