@@ -120,10 +120,6 @@ def solve(
                               params, guess)
 
 
-#: coarse-grid statuses whose trajectory starts the next grid (any other: the user's guess)
-_HANDED_ON = (Status.CONVERGED, Status.INFEASIBLE)
-
-
 def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, params: dict,
                        guess) -> Solution:
     """Solve on each grid in turn (coarsest first), each from the previous solution and
@@ -158,8 +154,8 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
         # a solve from the guess avoids (WB 1.0 continuation run 19 of docs/robustness.md
         # ended INFEASIBLE at 69 km that way, and converges to 799.2 km from the guess on
         # the next grid), so the next grid starts from the guess again
-        handed_on = sol.status in _HANDED_ON and not (
-            sol.status is Status.INFEASIBLE and loop.infeasible_verdict != "stationary")
+        handed_on = sol.status is Status.CONVERGED or (
+            sol.status is Status.INFEASIBLE and loop.infeasible_verdict == "stationary")
         start = sol if handed_on else guess
         if handed_on and sol.status is Status.INFEASIBLE and not last:
             infeasible_handed_on.append(grid.N)
@@ -180,8 +176,9 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     steps = " -> ".join(f"{st['iterations']} on N = {st['nodes']}" for st in stages)
     message = f"{sol.message} (grid continuation: {steps})"
     if sol.status is Status.INFEASIBLE and infeasible_handed_on:
-        # the finer grids started where that grid stopped: from a poor guess a coarse grid
-        # can stall in a region a solve from the guess avoids (docs/troubleshooting.md)
+        # the finer grids started where that grid stopped, a stationary point of the
+        # coarse problem: a verdict about the problem only if a solve from the guess
+        # agrees (docs/troubleshooting.md, section 4)
         message += (f"; the N = {infeasible_handed_on[0]} grid ended INFEASIBLE and the "
                     "finer ones started from its trajectory: solve again with "
                     "grid_continuation=False to test the problem from the guess itself")
