@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import re
 import sys
 import time
 from pathlib import Path
@@ -33,7 +32,7 @@ def count_outcomes(case, nodes: int):
         if res is not None:
             tally[f"solved after {res.iterations} changes"] += 1
         else:  # the kind of refusal, without its numbers
-            tally["to Clarabel: " + re.sub(r"\d+", "#", re.sub(r" \(.*\)", "", self.refusal))] += 1
+            tally["to Clarabel: " + active_set.ActiveSetQP.refusal_kind(self.refusal)] += 1
         return res
 
     active_set.ActiveSetQP.solve = counted

@@ -26,7 +26,6 @@ import argparse
 import collections
 import importlib.util
 import pickle
-import re
 import sys
 import time
 from pathlib import Path
@@ -128,7 +127,7 @@ def replay(path: Path, root: Path, against: Path | None, repeats: int) -> int:
             seconds, results, refusals = replay_events(cls, events)
             best = seconds if best is None else min(best, seconds)
         solved = [r for r in results if r is not None]
-        kinds = collections.Counter(re.sub(r"\d+", "#", re.sub(r" \(.*\)", "", x))
+        kinds = collections.Counter(cls.refusal_kind(x)
                                     for x in refusals if x)
         print(f"{tree}: {best * 1e3:.0f} ms, {len(results)} attempts, {len(solved)} solved "
               f"({sum(r[1] for r in solved)} changes); refused: "

@@ -28,6 +28,7 @@ Conventions are Clarabel's (``A x + s = b``, ``s`` in the zero cone for the firs
 
 from __future__ import annotations
 
+import re
 import time
 from types import SimpleNamespace
 
@@ -171,6 +172,12 @@ class ActiveSetQP:
     PATIENCE = 10  # give up when the last PATIENCE changes brought no fewer violations
     # (KKT violations: violated inequalities + negative multipliers) than before them
     refusal = ""  # why the last solve returned None (empty after a success)
+
+    @staticmethod
+    def refusal_kind(refusal: str) -> str:
+        """A :attr:`refusal` without its numbers and its parenthesis, e.g. ``"not optimal
+        after # changes"``: the class of reason, for counting attempts by it."""
+        return re.sub(r"\d+", "#", re.sub(r" \(.*\)", "", refusal))
 
     def __init__(self, P, q, A, b, zero: int, nonneg: int, s, z,
                  previous: "ActiveSetQP | None" = None):

@@ -325,3 +325,9 @@ def test_a_replay_of_recorded_attempts_gives_the_live_outcomes():
     seconds, results, refusals = replay.replay_events(ActiveSetQP, events)
     assert [r is not None for r in results] == live
     assert all((r is None) == bool(why) for r, why in zip(results, refusals))
+
+
+def test_a_refusal_kind_drops_the_numbers_and_the_parenthesis():
+    why = "not optimal after 12 changes (3 violated inequalities, 15 negative multipliers)"
+    assert ActiveSetQP.refusal_kind(why) == "not optimal after # changes"
+    assert ActiveSetQP.refusal_kind("") == ""
