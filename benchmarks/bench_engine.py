@@ -19,7 +19,7 @@ from scvx_reentry import physics, reentry, solve
 from scvx_reentry.convex import clear_cache
 from scvx_reentry.model.guess import guess_on_grid
 from scvx_reentry.transcription import FunctionEvaluator, Grid
-from scvx_reentry.transcription.discretize import interior_steps
+from scvx_reentry.transcription.discretize import interior_steps, propagate_stages
 from scvx_reentry.transcription.linearize import Reference, evaluate, linearize
 
 
@@ -116,6 +116,17 @@ def main():
         print(f"  N={N}: dynamics with Jacobians at {N - 1} points: analytic "
               f"(physics.point_mass_3dof_jacobian) {1e3 * t_an:.2f} ms, complex step "
               f"{1e3 * t_cs:.2f} ms (median of 200)")
+        ev_np = FunctionEvaluator(spec, dict(spec.parameters), compiled=False)
+        t_np = median_time(lambda: propagate_stages(ev_np, grid.tau, X, U, tf, 8), 200)
+        line = (f"  N={N}: one RK4 propagation, 8 substeps (32 sequential stages): numpy "
+                f"{1e3 * t_np:.2f} ms")
+        if ev.kernel_propagator is not None:
+            propagate_stages(ev, grid.tau, X, U, tf, 8)  # JIT compile
+            t_c = median_time(lambda: propagate_stages(ev, grid.tau, X, U, tf, 8), 200)
+            line += f", compiled (numba, the point kernel) {1e3 * t_c:.2f} ms"
+        else:
+            line += " (numba not installed: no compiled figure)"
+        print(line + " (median of 200)")
         for sub in (4, 8):  # with the path constraints at every substep, as in the solve
             interior = interior_steps(sub, sub - 1)
             t = median_time(lambda: linearize(spec, ev, grid, Reference(X, U, tf), sub,

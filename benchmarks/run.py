@@ -386,7 +386,7 @@ def machine_info() -> dict:
     return dict(cpu=cpu, cpu_count=os.cpu_count(), platform=platform.platform(),
                 python=platform.python_version(),
                 versions={k: _version(k) for k in ("scvx-reentry", "cvxpy", "clarabel", "casadi", "numpy",
-                                                   "scipy", "matplotlib")},
+                                                   "scipy", "matplotlib", "numba")},
                 commit=_git("rev-parse", "--short", "HEAD").strip(), dirty=dirty,
                 loadavg_start=list(os.getloadavg()) if hasattr(os, "getloadavg") else None)
 
@@ -660,6 +660,10 @@ def render(data: dict, out: Path) -> Path:
              + (f", at end {', '.join(f'{x:.2f}' for x in data['loadavg_end'])}" if data.get("loadavg_end") else ""))
     L.append(f"* Python {m['python']}; cvxpy {v.get('cvxpy')}, Clarabel {v.get('clarabel')}, "
              f"CasADi {v.get('casadi') or 'not installed'}, numpy {v.get('numpy')}, scipy {v.get('scipy')}")
+    L.append(f"* numba {v['numba']}: the RK4 propagations of the reentry model ran compiled (the `fast` "
+             "extra, `Options.compiled_dynamics`); its one-off JIT compile is part of the first solve"
+             if v.get("numba") else
+             "* numba not installed: every propagation ran in numpy (`pip install '.[fast]'` compiles them)")
     L.append(f"* problems: {', '.join(data['problems'])}; scvx at N = {', '.join(map(str, data['nodes']))}, "
              f"R = {data['repeats']} solves each; peer at N = {', '.join(map(str, data['peer_nodes'])) or 'none'}")
     for note in data.get("notes", []):

@@ -22,7 +22,8 @@ from scipy.integrate import solve_ivp
 from .model import Guess, Model
 from .physics import (EARTH_EXPONENTIAL, EARTH_GRAVITY, STAGNATION_HEATING,
                       dynamic_pressure_velocity_bound, heat_rate_velocity_bound,
-                      point_mass_3dof, point_mass_3dof_jacobian)
+                      point_mass_3dof, point_mass_3dof_constants, point_mass_3dof_jacobian,
+                      point_mass_3dof_point)
 from .physics.vehicles import Vehicle
 
 __all__ = ["EntryConditions", "TerminalConditions", "add_point_mass_3dof", "reentry_model",
@@ -93,7 +94,9 @@ def add_point_mass_3dof(model: Model, vehicle: Vehicle, *, entry: EntryCondition
                                         c.sigma, vehicle=vehicle, atmosphere=atmosphere,
                                         gravity=gravity)
 
-    model.dynamics(dynamics, jacobian=jacobian)
+    constants = point_mass_3dof_constants(vehicle, atmosphere, gravity)
+    kernel = None if constants is None else (point_mass_3dof_point, constants)
+    model.dynamics(dynamics, jacobian=jacobian, kernel=kernel)
     return sym
 
 

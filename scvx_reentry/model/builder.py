@@ -208,6 +208,7 @@ class Model:
         self._tf: dict | None = None
         self._dynamics: Callable | None = None
         self._dynamics_jac: Callable | None = None
+        self._dynamics_kernel: tuple[Callable, np.ndarray] | None = None
         self._path: list[dict] = []
         self._linear: list[dict] = []
         self._objective: dict | None = None
@@ -351,7 +352,8 @@ class Model:
         """Symbol of the final time, e.g. ``m.minimize(m.tf)``."""
         return Symbol("final_time", "tf")
 
-    def dynamics(self, fun: Callable, *, jacobian: Callable | None = None) -> None:
+    def dynamics(self, fun: Callable, *, jacobian: Callable | None = None,
+                 kernel: tuple[Callable, Any] | None = None) -> None:
         """Set ``dx/dt = fun(s, c, p)``.
 
         Parameters
@@ -365,12 +367,35 @@ class Model:
         jacobian : callable, optional
             ``jacobian(s, c, p) -> (A, B)`` with ``A[i, j] = d f_i / d x_j`` of shape
             ``(n, n, K)`` and ``B`` of shape ``(n, m, K)``.
+        kernel : (callable, array_like), optional
+            ``(point_fun, constants)``: the same dynamics at ONE point,
+            ``point_fun(x, u, constants, out)`` writing ``f`` into ``out`` (n,) from ``x``
+            (n,), ``u`` (m,) and a 1-D float array of constants, in plain scalar Python
+            that numba can compile. With numba installed (``pip install
+            scvx-reentry[fast]``) the RK4 propagations run it compiled, several times
+            faster (transcription/compiled.py); it must not depend on the model's
+            parameters. It is checked against ``fun`` at the default guess when the model
+            is frozen.
         """
         if not callable(fun):
             raise ModelTypeError(f"dynamics must be callable, got {type(fun).__name__}")
         if jacobian is not None and not callable(jacobian):
             raise ModelTypeError("dynamics jacobian must be callable or None")
-        self._dynamics, self._dynamics_jac = fun, jacobian
+        if kernel is not None:
+            try:
+                point_fun, constants = kernel
+                constants = np.array(constants, dtype=float)
+            except (TypeError, ValueError):
+                raise ModelTypeError(
+                    "dynamics kernel must be a pair (point_fun, constants) with a 1-D float "
+                    f"array of constants, got {type(kernel).__name__}") from None
+            if not callable(point_fun) or constants.ndim != 1:
+                raise ModelTypeError(
+                    "dynamics kernel must be a pair (point_fun, constants): a callable "
+                    "point_fun(x, u, constants, out) and a 1-D float array of constants")
+            constants.setflags(write=False)
+            kernel = (point_fun, constants)
+        self._dynamics, self._dynamics_jac, self._dynamics_kernel = fun, jacobian, kernel
 
     def path_constraint(
         self,
@@ -576,7 +601,7 @@ class Model:
                            final_time=tf, dynamics=self._dynamics,
                            dynamics_jacobian=self._dynamics_jac, path_constraints=path,
                            linear_constraints=linear, objective=objective,
-                           units=frozen_mapping(units))
+                           units=frozen_mapping(units), dynamics_kernel=self._dynamics_kernel)
         _check_functions(spec)
         return spec
 
@@ -815,6 +840,33 @@ def _check_jacobian(spec: ProblemSpec, X, U, params, K: int) -> None:
                              "by zero, or tighten the bounds / give a guess")
 
 
+#: relative agreement required of a dynamics kernel with the dynamics (rounding only)
+KERNEL_RTOL = 1e-10
+
+
+def _check_kernel(spec: ProblemSpec, X, U, F) -> None:
+    """The point kernel, run as plain Python at every node of the default guess, must give
+    the derivatives ``F (n, K)`` of the dynamics to rounding."""
+    fun, constants = spec.dynamics_kernel
+    out = np.empty(spec.n)
+    for k in range(F.shape[1]):
+        try:
+            fun(np.array(X[:, k], float), np.array(U[:, k], float), constants, out)
+        except Exception as exc:
+            raise ModelError(f"dynamics kernel raised {type(exc).__name__}: {exc} at the default "
+                             f"guess (node {k}); it must write f(x, u) into out for one point "
+                             "with scalar arithmetic") from None
+        tol = KERNEL_RTOL * (1.0 + np.abs(F[:, k]))
+        bad = np.flatnonzero(~(np.abs(out - F[:, k]) <= tol))
+        if bad.size:
+            i = bad[0]
+            raise ModelError(
+                f"dynamics kernel: derivative of {spec.state_names[i]!r} is {out[i]!r} at node "
+                f"{k} of the default guess, the dynamics give {F[i, k]!r}; the kernel must "
+                "compute the same dynamics (same constants, same state order), or leave "
+                "kernel=None")
+
+
 def _check_functions(spec: ProblemSpec) -> None:
     tau = np.linspace(0.0, 1.0, _CHECK_NODES)
     X, U = default_guess_values(spec, tau)
@@ -831,6 +883,8 @@ def _check_functions(spec: ProblemSpec) -> None:
         )
     if spec.dynamics_jacobian is not None:
         _check_jacobian(spec, X, U, params, K)
+    if spec.dynamics_kernel is not None:
+        _check_kernel(spec, X, U, F)
     for pc in spec.path_constraints:
         item = f"path constraint {pc.name!r}"
         g = _pointwise(_evaluate(pc.fun, item, spec, X, U, params), item, K)

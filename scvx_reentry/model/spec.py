@@ -186,6 +186,10 @@ class ProblemSpec:
     path_constraints : tuple of PathConstraintSpec
     linear_constraints : tuple of LinearConstraintSpec
     objective : ObjectiveSpec
+    dynamics_kernel : (callable, ndarray) or None
+        Optional point kernel ``(fun, constants)`` of the same dynamics: ``fun(x, u,
+        constants, out)`` writes ``f`` at one point (numba-compilable scalar code), used by
+        the compiled RK4 propagation when numba is installed.
     """
 
     name: str
@@ -199,6 +203,7 @@ class ProblemSpec:
     linear_constraints: tuple[LinearConstraintSpec, ...]
     objective: ObjectiveSpec
     units: Mapping[str, str] = field(default_factory=dict)
+    dynamics_kernel: tuple[Callable, np.ndarray] | None = None
 
     # --- derived views -------------------------------------------------------------
     @property

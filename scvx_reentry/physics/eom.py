@@ -14,6 +14,8 @@ towards east); from an eastward start a negative bank turns north and raises the
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -145,6 +147,80 @@ def point_mass_3dof(
     # Adding a broadcast zero gives every output the common shape and dtype (analytic, exact).
     zero = 0.0 * (r + theta + phi + V + gamma + psi + alpha + sigma)
     return {k: v + zero for k, v in out.items()}
+
+
+#: Layout of the constants array of :func:`point_mass_3dof_point`: ``[rho0, beta, mu, r_e,
+#: S / (2 m), n_L, n_D, cl_0 .. cl_{n_L-1}, cd_0 .. cd_{n_D-1}]``.
+POINT_CONSTANTS_HEADER = 7
+
+
+def point_mass_3dof_constants(vehicle: Vehicle, atmosphere: AtmosphereModel = EARTH_EXPONENTIAL,
+                              gravity: GravityModel = EARTH_GRAVITY) -> np.ndarray | None:
+    """Constants of :func:`point_mass_3dof_point` for these models, or None when one of them
+    is not of the built-in kind it hard-codes (an :class:`ExponentialAtmosphere`, an
+    :class:`InverseSquareGravity`, a :class:`PolynomialAero`).
+
+    Returns
+    -------
+    ndarray, shape (7 + len(cl) + len(cd),) or None
+        ``[rho0, beta, mu, r_e, S / (2 m), len(cl), len(cd), cl..., cd...]``.
+    """
+    from .aerodynamics import PolynomialAero
+    from .atmosphere import ExponentialAtmosphere
+    from .gravity import InverseSquareGravity
+
+    aero = vehicle.aero
+    if not (type(atmosphere) is ExponentialAtmosphere and type(gravity) is InverseSquareGravity
+            and type(aero) is PolynomialAero):
+        return None
+    return np.array([atmosphere.rho0, atmosphere.scale_height, gravity.mu, gravity.radius,
+                     vehicle.ref_area / (2.0 * vehicle.mass), len(aero.cl), len(aero.cd),
+                     *aero.cl, *aero.cd], dtype=float)
+
+
+def point_mass_3dof_point(x, u, c, out) -> None:
+    """:func:`point_mass_3dof` (heading from north) at ONE point, in plain scalar Python.
+
+    The same equations, written so that numba can compile them (``scvx_reentry[fast]``):
+    the RK4 propagation then runs as compiled code instead of 4 numpy calls per substep
+    (transcription/compiled.py). Without numba it is only a slow reference.
+
+    Parameters
+    ----------
+    x : (6,) float array
+        ``r, theta, phi, V, gamma, psi`` [m, rad, rad, m/s, rad, rad].
+    u : (2,) float array
+        ``alpha, sigma`` [rad].
+    c : float array
+        :func:`point_mass_3dof_constants`.
+    out : (6,) float array
+        Written with the time derivatives, in the order of :data:`STATE_NAMES`.
+    """
+    r, phi, V, gamma, psi = x[0], x[2], x[3], x[4], x[5]
+    alpha, sigma = u[0], u[1]
+    n_l, n_d = int(c[5]), int(c[6])
+    rho = c[0] * math.exp(-(r - c[3]) / c[1])
+    g = c[2] / r**2
+    # ascending polynomials by Horner's rule, as AscendingPolynomial.__call__
+    i0 = POINT_CONSTANTS_HEADER
+    cl = c[i0 + n_l - 1]
+    for i in range(n_l - 2, -1, -1):
+        cl = cl * alpha + c[i0 + i]
+    i0 += n_l
+    cd = c[i0 + n_d - 1]
+    for i in range(n_d - 2, -1, -1):
+        cd = cd * alpha + c[i0 + i]
+    q = c[4] * rho * V**2
+    L, D = cl * q, cd * q
+    sin_g, cos_g = math.sin(gamma), math.cos(gamma)
+    east_part, north_part = math.sin(psi), math.cos(psi)
+    V_cos_g, V2 = V * cos_g, V**2
+    out[0] = V * sin_g
+    out[1] = V_cos_g * east_part / (r * math.cos(phi))
+    out[2] = V_cos_g * north_part / r
+    out[3] = -D - g * sin_g
+    out[4] = (L * math.cos(sigma) - (g - V2 / r) * cos_g) / V
+    out[5] = (L * math.sin(sigma) / cos_g + V2 * cos_g * east_part * math.tan(phi) / r) / V
 
 
 def _one_shape_and_dtype(args) -> bool:

@@ -205,7 +205,7 @@ class _Loop:
                  curvature: np.ndarray | None = None, penalty: dict | None = None):
         self.spec, self.grid, self.opts, self.params = spec, grid, opts, params
         self.sc = Scaling.from_spec(spec)
-        self.ev = FunctionEvaluator(spec, params)
+        self.ev = FunctionEvaluator(spec, params, compiled=opts.compiled_dynamics)
         X, U, tf = guess_on_grid(spec, grid.tau, guess)
         self.ref = Reference(X, U, tf)
         self.sides = constraint_sides(spec)

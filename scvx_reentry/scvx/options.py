@@ -194,6 +194,11 @@ class Options:
         continuation").
     substeps : int
         Fixed RK4 steps per interval in the discretization.
+    compiled_dynamics : bool
+        Run the RK4 propagations compiled when the dynamics come with a point kernel
+        (``model.dynamics(..., kernel=...)``, as the built-in reentry model does) and numba
+        is installed (``pip install scvx-reentry[fast]``); False: always numpy. The two
+        agree to rounding, not to the bit, so iteration histories can differ slightly.
     trust_region_norm : {"inf", "2"}
         Box trust region, or per-node 2-norm ball.
     max_subproblem_retries : int
@@ -248,6 +253,7 @@ class Options:
     coarsest_nodes: int = 40
     coarse_substeps: int | None = 4
     substeps: int = 8
+    compiled_dynamics: bool = True
     trust_region_norm: str = "inf"
     max_subproblem_retries: int = 5
     clarabel: Mapping[str, Any] = field(default_factory=dict)

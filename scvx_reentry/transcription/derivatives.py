@@ -28,12 +28,32 @@ class FunctionEvaluator:
     Arrays follow the layout ``X (n, K)``, ``U (m, K)``: variables first, points last.
     """
 
-    def __init__(self, spec: ProblemSpec, params: Mapping[str, float]):
+    def __init__(self, spec: ProblemSpec, params: Mapping[str, float], compiled: bool = True):
         self.spec = spec
         self.params = dict(params)
         self._p = Namespace(self.params)
         self.n, self.m = spec.n, spec.m
         self._names = (spec.state_names, spec.control_names)
+        # the compiled RK4 of the dynamics' point kernel: built on first use (None: numpy)
+        self._use_kernel = compiled and spec.dynamics_kernel is not None
+        self._propagator = None
+
+    @property
+    def kernel_propagator(self):
+        """``(prop, constants)`` of :func:`.compiled.rk4_propagator` for the dynamics' point
+        kernel, or None (no kernel, numba not installed, or ``compiled=False``)."""
+        if not self._use_kernel:
+            return None
+        if self._propagator is None:
+            from .compiled import rk4_propagator
+
+            fun, constants = self.spec.dynamics_kernel
+            prop = rk4_propagator(fun)
+            if prop is None:
+                self._use_kernel = False
+                return None
+            self._propagator = (prop, constants)
+        return self._propagator
 
     # --- helpers --------------------------------------------------------------------
     def _perturbed(self, X: np.ndarray, U: np.ndarray):

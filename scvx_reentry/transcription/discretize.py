@@ -134,6 +134,8 @@ def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: n
                      tf: float, substeps: int) -> Propagation:
     """Fixed-step RK4 of ``dx/dtau = t_f f(x, u)`` with FOH controls over every interval at
     once (``substeps`` steps per interval, from the node ``X[k]``), keeping the stage states.
+    With the compiled kernel of ``ev`` (:attr:`FunctionEvaluator.kernel_propagator`) the
+    same steps run compiled.
 
     Parameters
     ----------
@@ -141,6 +143,12 @@ def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: n
     tf : float
         Final time (s).
     """
+    compiled = ev.kernel_propagator
+    if compiled is not None:  # the same RK4 as below, compiled (transcription/compiled.py)
+        prop, constants = compiled
+        x, xs = prop(np.ascontiguousarray(X, float), np.ascontiguousarray(U, float),
+                     np.ascontiguousarray(tau, float), float(tf), int(substeps), constants)
+        return Propagation(x_prop=x, x_stage=xs, X=X, U=U, tf=float(tf))
     K, n = X.shape[0] - 1, X.shape[1]
     h = (np.diff(tau) / substeps)[:, None]  # (K, 1) substep lengths
     half_h, sixth_h = 0.5 * h, h / 6.0
