@@ -129,10 +129,15 @@ def main():
         print(line + " (median of 200)")
         for sub in (4, 8):  # with the path constraints at every substep, as in the solve
             interior = interior_steps(sub, sub - 1)
-            t = median_time(lambda: linearize(spec, ev, grid, Reference(X, U, tf), sub,
-                                              interior))
-            print(f"  N={N}: one linearization + discretization, {sub} RK4 substeps: "
-                  f"{1e3 * t:.1f} ms (median of 20)")
+            line = f"  N={N}: one linearization + discretization, {sub} RK4 substeps:"
+            for label, e in (("numpy", ev_np), ("compiled", ev)):
+                if label == "compiled" and ev.kernel_discretizer is None:
+                    break
+                linearize(spec, e, grid, Reference(X, U, tf), sub, interior)  # JIT compile
+                t = median_time(lambda: linearize(spec, e, grid, Reference(X, U, tf), sub,
+                                                  interior))
+                line += f" {label} {1e3 * t:.1f} ms"
+            print(line + " (median of 20)")
         t = median_time(lambda: evaluate(spec, ev, grid, Reference(X, U, tf), 8, interior))
         print(f"  N={N}: one trial point (propagation and functions, no derivatives), 8 RK4 "
               f"substeps: {1e3 * t:.1f} ms (median of 20)")

@@ -23,7 +23,7 @@ from .model import Guess, Model
 from .physics import (EARTH_EXPONENTIAL, EARTH_GRAVITY, STAGNATION_HEATING,
                       dynamic_pressure_velocity_bound, heat_rate_velocity_bound,
                       point_mass_3dof, point_mass_3dof_constants, point_mass_3dof_jacobian,
-                      point_mass_3dof_point)
+                      point_mass_3dof_point, point_mass_3dof_point_jacobian)
 from .physics.vehicles import Vehicle
 
 __all__ = ["EntryConditions", "TerminalConditions", "add_point_mass_3dof", "reentry_model",
@@ -95,7 +95,8 @@ def add_point_mass_3dof(model: Model, vehicle: Vehicle, *, entry: EntryCondition
                                         gravity=gravity)
 
     constants = point_mass_3dof_constants(vehicle, atmosphere, gravity)
-    kernel = None if constants is None else (point_mass_3dof_point, constants)
+    kernel = (None if constants is None else
+              (point_mass_3dof_point, constants, point_mass_3dof_point_jacobian))
     model.dynamics(dynamics, jacobian=jacobian, kernel=kernel)
     return sym
 

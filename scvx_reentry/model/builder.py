@@ -367,34 +367,38 @@ class Model:
         jacobian : callable, optional
             ``jacobian(s, c, p) -> (A, B)`` with ``A[i, j] = d f_i / d x_j`` of shape
             ``(n, n, K)`` and ``B`` of shape ``(n, m, K)``.
-        kernel : (callable, array_like), optional
-            ``(point_fun, constants)``: the same dynamics at ONE point,
-            ``point_fun(x, u, constants, out)`` writing ``f`` into ``out`` (n,) from ``x``
-            (n,), ``u`` (m,) and a 1-D float array of constants, in plain scalar Python
-            that numba can compile. With numba installed (``pip install
-            scvx-reentry[fast]``) the RK4 propagations run it compiled, several times
-            faster (transcription/compiled.py); it must not depend on the model's
-            parameters. It is checked against ``fun`` at the default guess when the model
-            is frozen.
+        kernel : tuple, optional
+            ``(point_fun, constants)`` or ``(point_fun, constants, point_jacobian)``: the
+            same dynamics at ONE point, ``point_fun(x, u, constants, out)`` writing ``f``
+            into ``out`` (n,) from ``x`` (n,), ``u`` (m,) and a 1-D float array of
+            constants, and optionally its Jacobians, ``point_jacobian(x, u, constants, A,
+            B)`` writing ``A`` (n, n) and ``B`` (n, m), in plain scalar Python that numba
+            can compile. With numba installed (``pip install scvx-reentry[fast]``) the RK4
+            propagations, and with ``point_jacobian`` the discretizations, run compiled,
+            several times faster (transcription/compiled.py). The kernel must not depend
+            on the model's parameters; it is checked against ``fun`` (and ``jacobian``, or
+            the complex-step Jacobian) at the default guess when the model is frozen.
         """
         if not callable(fun):
             raise ModelTypeError(f"dynamics must be callable, got {type(fun).__name__}")
         if jacobian is not None and not callable(jacobian):
             raise ModelTypeError("dynamics jacobian must be callable or None")
         if kernel is not None:
+            rule = ("dynamics kernel must be a pair (point_fun, constants) or a triple "
+                    "(point_fun, constants, point_jacobian): callables point_fun(x, u, "
+                    "constants, out) and point_jacobian(x, u, constants, A, B) and a 1-D "
+                    "float array of constants")
             try:
-                point_fun, constants = kernel
+                point_fun, constants, *rest = kernel
                 constants = np.array(constants, dtype=float)
             except (TypeError, ValueError):
-                raise ModelTypeError(
-                    "dynamics kernel must be a pair (point_fun, constants) with a 1-D float "
-                    f"array of constants, got {type(kernel).__name__}") from None
-            if not callable(point_fun) or constants.ndim != 1:
-                raise ModelTypeError(
-                    "dynamics kernel must be a pair (point_fun, constants): a callable "
-                    "point_fun(x, u, constants, out) and a 1-D float array of constants")
+                raise ModelTypeError(f"{rule}, got {type(kernel).__name__}") from None
+            point_jac = rest[0] if len(rest) == 1 else None
+            if (not callable(point_fun) or constants.ndim != 1 or len(rest) > 1
+                    or not (point_jac is None or callable(point_jac))):
+                raise ModelTypeError(rule)
             constants.setflags(write=False)
-            kernel = (point_fun, constants)
+            kernel = (point_fun, constants, point_jac)
         self._dynamics, self._dynamics_jac, self._dynamics_kernel = fun, jacobian, kernel
 
     def path_constraint(
@@ -844,18 +848,39 @@ def _check_jacobian(spec: ProblemSpec, X, U, params, K: int) -> None:
 KERNEL_RTOL = 1e-10
 
 
-def _check_kernel(spec: ProblemSpec, X, U, F) -> None:
+def _check_kernel(spec: ProblemSpec, X, U, F, params) -> None:
     """The point kernel, run as plain Python at every node of the default guess, must give
-    the derivatives ``F (n, K)`` of the dynamics to rounding."""
-    fun, constants = spec.dynamics_kernel
-    out = np.empty(spec.n)
+    the derivatives ``F (n, K)`` of the dynamics to rounding, and its Jacobian those of
+    the solver's Jacobian (analytic or complex step)."""
+    from ..transcription.derivatives import FunctionEvaluator
+
+    fun, constants, jac = spec.dynamics_kernel
+    n, m = spec.n, spec.m
+    out, A, B = np.empty(n), np.empty((n, n)), np.empty((n, m))
+    if jac is not None:
+        _, A_ref, B_ref = FunctionEvaluator(spec, params).dynamics_jacobian(X, U)
     for k in range(F.shape[1]):
+        x, u = np.array(X[:, k], float), np.array(U[:, k], float)
         try:
-            fun(np.array(X[:, k], float), np.array(U[:, k], float), constants, out)
+            fun(x, u, constants, out)
+            if jac is not None:
+                jac(x, u, constants, A, B)
         except Exception as exc:
             raise ModelError(f"dynamics kernel raised {type(exc).__name__}: {exc} at the default "
-                             f"guess (node {k}); it must write f(x, u) into out for one point "
-                             "with scalar arithmetic") from None
+                             f"guess (node {k}); it must write f(x, u) into out (and the "
+                             "Jacobians into A, B) for one point with scalar arithmetic") from None
+        if jac is not None:
+            for name, got, ref in (("A", A, A_ref[k]), ("B", B, B_ref[k])):
+                # each entry to rounding, relative to its row's largest
+                tol = 1e-8 * (np.abs(ref) + 1e-6 * np.max(np.abs(ref), axis=1, keepdims=True))
+                bad = np.argwhere(~(np.abs(got - ref) <= tol))
+                if bad.size:
+                    i, j = bad[0]
+                    raise ModelError(
+                        f"dynamics kernel jacobian: {name}[{i}, {j}] is {got[i, j]!r} at node "
+                        f"{k} of the default guess, the dynamics' Jacobian gives "
+                        f"{ref[i, j]!r}; it must be the Jacobian of the same dynamics, or "
+                        "leave it out of the kernel")
         tol = KERNEL_RTOL * (1.0 + np.abs(F[:, k]))
         bad = np.flatnonzero(~(np.abs(out - F[:, k]) <= tol))
         if bad.size:
@@ -884,7 +909,7 @@ def _check_functions(spec: ProblemSpec) -> None:
     if spec.dynamics_jacobian is not None:
         _check_jacobian(spec, X, U, params, K)
     if spec.dynamics_kernel is not None:
-        _check_kernel(spec, X, U, F)
+        _check_kernel(spec, X, U, F, params)
     for pc in spec.path_constraints:
         item = f"path constraint {pc.name!r}"
         g = _pointwise(_evaluate(pc.fun, item, spec, X, U, params), item, K)

@@ -186,10 +186,11 @@ class ProblemSpec:
     path_constraints : tuple of PathConstraintSpec
     linear_constraints : tuple of LinearConstraintSpec
     objective : ObjectiveSpec
-    dynamics_kernel : (callable, ndarray) or None
-        Optional point kernel ``(fun, constants)`` of the same dynamics: ``fun(x, u,
-        constants, out)`` writes ``f`` at one point (numba-compilable scalar code), used by
-        the compiled RK4 propagation when numba is installed.
+    dynamics_kernel : (callable, ndarray, callable or None) or None
+        Optional point kernel ``(fun, constants, jacobian)`` of the same dynamics:
+        ``fun(x, u, constants, out)`` writes ``f`` at one point, ``jacobian(x, u,
+        constants, A, B)`` its Jacobians (numba-compilable scalar code), used by the
+        compiled RK4 propagation and discretization when numba is installed.
     """
 
     name: str
@@ -203,7 +204,7 @@ class ProblemSpec:
     linear_constraints: tuple[LinearConstraintSpec, ...]
     objective: ObjectiveSpec
     units: Mapping[str, str] = field(default_factory=dict)
-    dynamics_kernel: tuple[Callable, np.ndarray] | None = None
+    dynamics_kernel: tuple[Callable, np.ndarray, Callable | None] | None = None
 
     # --- derived views -------------------------------------------------------------
     @property

@@ -19,7 +19,7 @@ from .ballistic import burnout_speed
 from .constants import EMISSIVITY, G0, MU_EARTH, R_EARTH, RHO0, SCALE_HEIGHT, SIGMA_SB
 from .eom import (CONTROL_NAMES, HEADING_CONVENTIONS, STATE_NAMES, flight_quantities,
                   point_mass_3dof, point_mass_3dof_constants, point_mass_3dof_jacobian,
-                  point_mass_3dof_point)
+                  point_mass_3dof_point, point_mass_3dof_point_jacobian)
 from .gravity import EARTH_GRAVITY, InverseSquareGravity
 from .heating import (
     NONCATALYTIC_FACTOR,
@@ -61,5 +61,6 @@ __all__ = [
     # dynamics
     "STATE_NAMES", "CONTROL_NAMES", "HEADING_CONVENTIONS", "point_mass_3dof",
     "point_mass_3dof_jacobian", "point_mass_3dof_point", "point_mass_3dof_constants",
+    "point_mass_3dof_point_jacobian",
     "flight_quantities",
 ]

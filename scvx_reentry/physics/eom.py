@@ -223,6 +223,77 @@ def point_mass_3dof_point(x, u, c, out) -> None:
     out[5] = (L * math.sin(sigma) / cos_g + V2 * cos_g * east_part * math.tan(phi) / r) / V
 
 
+def point_mass_3dof_point_jacobian(x, u, c, A, B) -> None:
+    """:func:`point_mass_3dof_jacobian` (heading from north) at ONE point, in plain scalar
+    Python that numba can compile: the derivatives of :func:`point_mass_3dof_point`, with
+    ``d rho / dr = -rho / beta``, ``dg/dr = -2 mu / r^3`` and the polynomials' derivatives.
+
+    Parameters
+    ----------
+    x, u, c
+        As in :func:`point_mass_3dof_point`.
+    A : (6, 6) float array
+        Written with ``A[i, j] = d f_i / d x_j`` [SI units].
+    B : (6, 2) float array
+        Written with ``B[i, j] = d f_i / d u_j``.
+    """
+    r, phi, V, gamma, psi = x[0], x[2], x[3], x[4], x[5]
+    alpha, sigma = u[0], u[1]
+    n_l, n_d = int(c[5]), int(c[6])
+    rho = c[0] * math.exp(-(r - c[3]) / c[1])
+    rho_r = -rho / c[1]
+    g = c[2] / r**2
+    g_r = -2.0 * c[2] / r**3
+    i0 = POINT_CONSTANTS_HEADER
+    cl, cl_a = c[i0 + n_l - 1], 0.0
+    for i in range(n_l - 2, -1, -1):
+        cl_a = cl_a * alpha + cl
+        cl = cl * alpha + c[i0 + i]
+    i0 += n_l
+    cd, cd_a = c[i0 + n_d - 1], 0.0
+    for i in range(n_d - 2, -1, -1):
+        cd_a = cd_a * alpha + cd
+        cd = cd * alpha + c[i0 + i]
+    k = c[4]
+    qk = k * rho * V**2
+    L, D = cl * qk, cd * qk
+    L_r, D_r = cl * k * rho_r * V**2, cd * k * rho_r * V**2
+    L_V, D_V = 2.0 * L / V, 2.0 * D / V
+    L_a, D_a = cl_a * qk, cd_a * qk
+    sg, cg = math.sin(gamma), math.cos(gamma)
+    cphi, tphi = math.cos(phi), math.tan(phi)
+    ss, cs = math.sin(sigma), math.cos(sigma)
+    e, nth, e_p, nth_p = math.sin(psi), math.cos(psi), math.cos(psi), -math.sin(psi)
+    for i in range(6):
+        for j in range(6):
+            A[i, j] = 0.0
+        B[i, 0] = 0.0
+        B[i, 1] = 0.0
+    A[0, 3], A[0, 4] = sg, V * cg
+    f_th = V * cg * e / (r * cphi)
+    A[1, 0], A[1, 2] = -f_th / r, f_th * tphi
+    A[1, 3] = cg * e / (r * cphi)
+    A[1, 4] = -V * sg * e / (r * cphi)
+    A[1, 5] = V * cg * e_p / (r * cphi)
+    f_ph = V * cg * nth / r
+    A[2, 0], A[2, 3] = -f_ph / r, cg * nth / r
+    A[2, 4], A[2, 5] = -V * sg * nth / r, V * cg * nth_p / r
+    A[3, 0], A[3, 3], A[3, 4] = -D_r - g_r * sg, -D_V, -g * cg
+    B[3, 0] = -D_a
+    f_ga = (L * cs - (g - V**2 / r) * cg) / V
+    A[4, 0] = (L_r * cs - (g_r + V**2 / r**2) * cg) / V
+    A[4, 3] = (L_V * cs + 2.0 * V / r * cg) / V - f_ga / V
+    A[4, 4] = (g - V**2 / r) * sg / V
+    B[4, 0], B[4, 1] = L_a * cs / V, -L * ss / V
+    Vcg = V * cg
+    A[5, 0] = L_r * ss / Vcg - Vcg * e * tphi / r**2
+    A[5, 2] = Vcg * e / (r * cphi**2)
+    A[5, 3] = L_V * ss / Vcg - L * ss / (V * Vcg) + cg * e * tphi / r
+    A[5, 4] = L * ss * sg / (Vcg * cg) - V * sg * e * tphi / r
+    A[5, 5] = Vcg * e_p * tphi / r
+    B[5, 0], B[5, 1] = L_a * ss / Vcg, L * cs / Vcg
+
+
 def _one_shape_and_dtype(args) -> bool:
     """True when every argument is an ndarray of the first one's shape and dtype (then
     every output of :func:`point_mass_3dof` has them already)."""

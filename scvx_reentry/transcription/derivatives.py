@@ -36,7 +36,7 @@ class FunctionEvaluator:
         self._names = (spec.state_names, spec.control_names)
         # the compiled RK4 of the dynamics' point kernel: built on first use (None: numpy)
         self._use_kernel = compiled and spec.dynamics_kernel is not None
-        self._propagator = None
+        self._propagator = self._discretizer = None
 
     @property
     def kernel_propagator(self):
@@ -47,13 +47,31 @@ class FunctionEvaluator:
         if self._propagator is None:
             from .compiled import rk4_propagator
 
-            fun, constants = self.spec.dynamics_kernel
-            prop = rk4_propagator(fun)
+            fun, constants, jac = self.spec.dynamics_kernel
+            prop = rk4_propagator(fun, jac)
             if prop is None:
                 self._use_kernel = False
                 return None
             self._propagator = (prop, constants)
         return self._propagator
+
+    @property
+    def kernel_discretizer(self):
+        """``(sens, constants)`` of :func:`.compiled.rk4_sensitivities` for the dynamics'
+        point kernel and its Jacobian, or None (no kernel Jacobian, no numba, or
+        ``compiled=False``)."""
+        if not self._use_kernel or self.spec.dynamics_kernel[2] is None:
+            return None
+        if self._discretizer is None:
+            from .compiled import rk4_sensitivities
+
+            fun, constants, jac = self.spec.dynamics_kernel
+            sens = rk4_sensitivities(fun, jac)
+            if sens is None:
+                self._use_kernel = False
+                return None
+            self._discretizer = (sens, constants)
+        return self._discretizer
 
     # --- helpers --------------------------------------------------------------------
     def _perturbed(self, X: np.ndarray, U: np.ndarray):

@@ -193,6 +193,45 @@ def propagate(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarr
     return prop.x_prop
 
 
+def _sensitivities(ev: FunctionEvaluator, tau: np.ndarray, propagation: Propagation,
+                   U: np.ndarray, tf: float, S: int, interior):
+    """``(Phi (K, n, n), G (K, n, 2m+1), Psi_int (K, P, n, d) or None)`` of :func:`discretize`
+    in numpy: the Jacobians at every stage point in one call, the RK4 stages of ``Psi``
+    batched over all substeps and intervals, the product over the substeps sequential."""
+    K, n = propagation.x_prop.shape
+    m = U.shape[1]
+    # stage-major (4, S, K, ...) so that every stage's slice is contiguous
+    xs = np.moveaxis(propagation.x_stage, 1, 0)
+    fr = _stage_fractions(S).T[:, :, None, None]  # (4, S, 1, 1)
+    us = np.moveaxis(_stage_controls(U, S), 1, 0)  # (4, S, K, m)
+    f, A, B = ev.dynamics_jacobian(xs.reshape(-1, n).T, us.reshape(-1, m).T)
+    a = tf * A.reshape(4, S, K, n, n)
+    tB = tf * B.reshape(4, S, K, n, m)
+    # forcing of Psi = [Phi | Gm, Gp, s]: zero for Phi, [t_f B lam_m, t_f B lam_p, f] after
+    E = np.concatenate([(1.0 - fr[..., None]) * tB, fr[..., None] * tB,
+                        f.T.reshape(4, S, K, n, 1)], axis=-1)  # (4, S, K, n, 2m+1)
+    # the stages of RK4 on the linear part: K_i = P_i Psi + Q_i (Q_i on the forced columns)
+    h = (np.diff(tau) / S)[None, :, None, None]  # (1, K, 1, 1)
+    P, Q = a[0], E[0]
+    Psum, Qsum = P.copy(), Q.copy()
+    for i, (c, w) in enumerate(((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)), start=1):
+        ch = c * h
+        P, Q = a[i] + ch * (a[i] @ P), E[i] + ch * (a[i] @ Q)
+        Psum += w * P
+        Qsum += w * Q
+    M = (h / 6.0) * Psum  # (S, K, n, n), without the identity
+    F = (h / 6.0) * Qsum  # (S, K, n, 2m+1)
+    Phi = np.broadcast_to(np.eye(n), (K, n, n)).copy()
+    G = np.zeros((K, n, 2 * m + 1))
+    record = set(interior)
+    saved = []
+    for j in range(S):
+        if j in record:
+            saved.append(np.concatenate([Phi, G], axis=-1))
+        Phi, G = Phi + M[j] @ Phi, G + M[j] @ G + F[j]
+    return Phi, G, (np.stack(saved, axis=1) if saved else None)  # Psi_int (K, P, n, d)
+
+
 def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndarray,
                tf: float, substeps: int, interior: list[int] = (),
                propagation: Propagation | None = None) -> Discretization:
@@ -226,44 +265,21 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     """
     N, n = X.shape
     m = U.shape[1]
-    K, S = N - 1, substeps
-    d = n + 2 * m + 1
+    S = substeps
     U0, U1 = U[:-1], U[1:]
     if propagation is None or not propagation.matches(X, U, tf, S):
         propagation = propagate_stages(ev, tau, X, U, tf, S)
-    # stage-major (4, S, K, ...) so that every stage's slice is contiguous
-    xs = np.moveaxis(propagation.x_stage, 1, 0)
-    fr = _stage_fractions(S).T[:, :, None, None]  # (4, S, 1, 1)
-    us = np.moveaxis(_stage_controls(U, S), 1, 0)  # (4, S, K, m)
-    f, A, B = ev.dynamics_jacobian(xs.reshape(-1, n).T, us.reshape(-1, m).T)
-    a = tf * A.reshape(4, S, K, n, n)
-    tB = tf * B.reshape(4, S, K, n, m)
-    # forcing of Psi = [Phi | Gm, Gp, s]: zero for Phi, [t_f B lam_m, t_f B lam_p, f] after
-    E = np.concatenate([(1.0 - fr[..., None]) * tB, fr[..., None] * tB,
-                        f.T.reshape(4, S, K, n, 1)], axis=-1)  # (4, S, K, n, 2m+1)
-    # the stages of RK4 on the linear part: K_i = P_i Psi + Q_i (Q_i on the forced columns)
-    h = (np.diff(tau) / S)[None, :, None, None]  # (1, K, 1, 1)
-    P, Q = a[0], E[0]
-    Psum, Qsum = P.copy(), Q.copy()
-    for i, (c, w) in enumerate(((0.5, 2.0), (0.5, 2.0), (1.0, 1.0)), start=1):
-        ch = c * h
-        P, Q = a[i] + ch * (a[i] @ P), E[i] + ch * (a[i] @ Q)
-        Psum += w * P
-        Qsum += w * Q
-    M = (h / 6.0) * Psum  # (S, K, n, n), without the identity
-    F = (h / 6.0) * Qsum  # (S, K, n, 2m+1)
-    Phi = np.broadcast_to(np.eye(n), (K, n, n)).copy()
-    G = np.zeros((K, n, 2 * m + 1))
-    record = set(interior)
-    saved = []
-    for j in range(S):
-        if j in record:
-            saved.append(np.concatenate([Phi, G], axis=-1))
-        Phi, G = Phi + M[j] @ Phi, G + M[j] @ G + F[j]
+    compiled = ev.kernel_discretizer
+    if compiled is not None:  # the same recurrences, compiled (transcription/compiled.py)
+        sens, constants = compiled
+        Phi, G, Psi_int = sens(propagation.x_stage, np.ascontiguousarray(U, float),
+                               np.ascontiguousarray(tau, float), float(tf), S, constants,
+                               np.array(sorted(set(interior)), dtype=np.int64))
+    else:
+        Phi, G, Psi_int = _sensitivities(ev, tau, propagation, U, tf, S, interior)
     x_prop = propagation.x_prop
     Bm, Bp, Sv = G[:, :, :m], G[:, :, m:2 * m], G[:, :, -1]
     if interior:
-        Psi_int = np.stack(saved, axis=1)  # (K, P, n, d)
         y_int = np.concatenate([propagation.interior_states(interior)[..., None], Psi_int],
                                axis=-1)
         fractions = np.array(interior, dtype=float) / S

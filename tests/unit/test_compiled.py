@@ -18,7 +18,7 @@ import scvx_reentry as sr
 from scvx_reentry import physics, reentry
 from scvx_reentry.errors import ModelError, ModelTypeError
 from scvx_reentry.transcription import FunctionEvaluator
-from scvx_reentry.transcription.discretize import propagate_stages
+from scvx_reentry.transcription.discretize import discretize, propagate_stages
 
 
 def _points(count: int, seed: int = 3):
@@ -154,3 +154,69 @@ def test_kernel_numba_cannot_compile_is_named():
     X, U = np.ones((3, 1)), np.zeros((3, 1))
     with pytest.raises(ModelError, match="could not be compiled by numba"):
         propagate_stages(ev, np.linspace(0.0, 1.0, 3), X, U, 1.0, 2)
+
+
+def test_compiled_discretization_equals_numpy():
+    veh = physics.vehicle("WB")
+    spec = reentry.reentry_model(veh).freeze()
+    N = 30
+    X, U = _points(N, seed=5)
+    X[:, 0] = np.sort(X[:, 0])[::-1]
+    tau = np.linspace(0.0, 1.0, N) ** 1.5
+    fast = FunctionEvaluator(spec, {})
+    slow = FunctionEvaluator(spec, {}, compiled=False)
+    assert fast.kernel_discretizer is not None and slow.kernel_discretizer is None
+    for interior in ([], [2, 4, 6]):
+        a = discretize(fast, tau, X, U, 1200.0, 8, interior)
+        b = discretize(slow, tau, X, U, 1200.0, 8, interior)
+        for name in ("A", "Bm", "Bp", "S", "c", "x_prop", "defect"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert np.max(np.abs(x - y)) <= 1e-13 * np.max(np.abs(y)), name
+        if interior:
+            assert a.y_interior.shape == b.y_interior.shape
+            assert (np.max(np.abs(a.y_interior - b.y_interior))
+                    <= 1e-13 * np.max(np.abs(b.y_interior)))
+
+
+def test_point_jacobian_equals_the_numpy_jacobian():
+    veh = physics.vehicle("WR")
+    c = physics.point_mass_3dof_constants(veh)
+    X, U = _points(100, seed=11)
+    A_ref, B_ref = physics.point_mass_3dof_jacobian(*X.T, *U.T, vehicle=veh)
+    A, B = np.empty((6, 6)), np.empty((6, 2))
+    for k in range(X.shape[0]):
+        physics.point_mass_3dof_point_jacobian(X[k], U[k], c, A, B)
+        np.testing.assert_allclose(A, A_ref[:, :, k], rtol=1e-12, atol=0.0)
+        np.testing.assert_allclose(B, B_ref[:, :, k], rtol=1e-12, atol=0.0)
+
+
+def test_kernel_jacobian_is_checked_at_freeze():
+    def wrong(x, u, c, A, B):
+        A[0, 0], B[0, 0] = -2.0 * c[0], 1.0  # d(-x + u)/dx is -1
+
+    def right(x, u, c, A, B):
+        A[0, 0], B[0, 0] = -c[0], 1.0
+
+    assert _one_state_model((_decay, [1.0], right)).freeze().dynamics_kernel[2] is right
+    with pytest.raises(ModelError, match=r"dynamics kernel jacobian: A\[0, 0\]"):
+        _one_state_model((_decay, [1.0], wrong)).freeze()
+
+
+def test_importable_kernels_are_compiled_in_a_generated_cached_module(tmp_path, monkeypatch):
+    from scvx_reentry.transcription import compiled
+
+    monkeypatch.setenv("SCVX_REENTRY_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(compiled, "_COMPILED", {})
+    assert compiled.rk4_propagator(physics.point_mass_3dof_point,
+                                   physics.point_mass_3dof_point_jacobian) is not None
+    (module,) = tmp_path.glob("scvx_reentry_kernels_*.py")
+    text = module.read_text()
+    assert "from scvx_reentry.physics.eom import point_mass_3dof_point as _point_fun" in text
+    assert "cache=True" in text and "def _sensitivities" in text
+    # a local kernel cannot be imported again: compiled in memory, nothing written
+    def local(x, u, c, out):
+        out[0] = -x[0]
+
+    monkeypatch.setattr(compiled, "_COMPILED", {})
+    assert compiled.rk4_propagator(local) is not None
+    assert len(list(tmp_path.glob("scvx_reentry_kernels_*.py"))) == 1
