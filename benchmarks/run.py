@@ -660,8 +660,9 @@ def render(data: dict, out: Path) -> Path:
              + (f", at end {', '.join(f'{x:.2f}' for x in data['loadavg_end'])}" if data.get("loadavg_end") else ""))
     L.append(f"* Python {m['python']}; cvxpy {v.get('cvxpy')}, Clarabel {v.get('clarabel')}, "
              f"CasADi {v.get('casadi') or 'not installed'}, numpy {v.get('numpy')}, scipy {v.get('scipy')}")
-    L.append(f"* numba {v['numba']}: the RK4 propagations of the reentry model ran compiled (the `fast` "
-             "extra, `Options.compiled_dynamics`); its one-off JIT compile is part of the first solve"
+    L.append(f"* numba {v['numba']}: the RK4 propagations and discretizations of the reentry model ran "
+             "compiled (the `fast` extra, `Options.compiled_dynamics`), loaded from numba's on-disk cache "
+             "in the first solve of each worker (the compilation itself, once per machine, is not timed)"
              if v.get("numba") else
              "* numba not installed: every propagation ran in numpy (`pip install '.[fast]'` compiles them)")
     L.append(f"* problems: {', '.join(data['problems'])}; scvx at N = {', '.join(map(str, data['nodes']))}, "
