@@ -64,6 +64,16 @@ def cache_dir() -> Path:
 # `kernel` and `jacobian` are the compiled point kernels (never called from this module)
 kernel = jacobian = None
 
+def _foh_control(U, k, j, stage, substeps, u):
+    """Write into ``u`` the first-order-hold control of interval ``k`` at RK4 stage
+    ``stage`` of substep ``j`` (as ``discretize._stage_controls``); return its weight."""
+    node = 0.0 if stage == 0 else (1.0 if stage == 3 else 0.5)
+    fr = (j + node) / substeps
+    for i in range(u.size):
+        u[i] = (1.0 - fr) * U[k, i] + fr * U[k + 1, i]
+    return fr
+
+
 def _propagate(X, U, tau, tf, substeps, c):
     K, n = X.shape[0] - 1, X.shape[1]
     m = U.shape[1]
@@ -79,11 +89,7 @@ def _propagate(X, U, tau, tf, substeps, c):
             x[i] = X[k, i]
         for j in range(substeps):
             for stage in range(4):
-                # the stage's FOH weight, as _stage_fractions and _stage_controls
-                node = 0.0 if stage == 0 else (1.0 if stage == 3 else 0.5)
-                fr = (j + node) / substeps
-                for i in range(m):
-                    u[i] = (1.0 - fr) * U[k, i] + fr * U[k + 1, i]
+                _foh_control(U, k, j, stage, substeps, u)
                 for i in range(n):
                     if stage == 0:
                         xt[i] = x[i]
@@ -128,10 +134,7 @@ def _sensitivities(x_stage, U, tau, tf, substeps, c, interior):
         saved = 0
         for j in range(substeps):
             for stage in range(4):
-                node = 0.0 if stage == 0 else (1.0 if stage == 3 else 0.5)
-                fr = (j + node) / substeps
-                for i in range(m):
-                    u[i] = (1.0 - fr) * U[k, i] + fr * U[k + 1, i]
+                fr = _foh_control(U, k, j, stage, substeps, u)
                 x = x_stage[j, stage, k]
                 kernel(x, u, c, f)
                 jacobian(x, u, c, A, B)
@@ -229,7 +232,7 @@ def _importable(fun) -> tuple[str, str] | None:
 
 
 def _module_source(point_fun, point_jacobian, cache: bool, imports: str) -> str:
-    loops = [inspect.getsource(_propagate)]
+    loops = [inspect.getsource(_foh_control), inspect.getsource(_propagate)]
     if point_jacobian is not None:
         loops.append(inspect.getsource(_sensitivities))
     deco = _DECORATOR.format(cache=cache)

@@ -42,36 +42,32 @@ class FunctionEvaluator:
     def kernel_propagator(self):
         """``(prop, constants)`` of :func:`.compiled.rk4_propagator` for the dynamics' point
         kernel, or None (no kernel, numba not installed, or ``compiled=False``)."""
-        if not self._use_kernel:
-            return None
-        if self._propagator is None:
-            from .compiled import rk4_propagator
-
-            fun, constants, jac = self.spec.dynamics_kernel
-            prop = rk4_propagator(fun, jac)
-            if prop is None:
-                self._use_kernel = False
-                return None
-            self._propagator = (prop, constants)
-        return self._propagator
+        return self._compiled("_propagator")
 
     @property
     def kernel_discretizer(self):
         """``(sens, constants)`` of :func:`.compiled.rk4_sensitivities` for the dynamics'
         point kernel and its Jacobian, or None (no kernel Jacobian, no numba, or
         ``compiled=False``)."""
-        if not self._use_kernel or self.spec.dynamics_kernel[2] is None:
+        if self._use_kernel and self.spec.dynamics_kernel[2] is None:
             return None
-        if self._discretizer is None:
-            from .compiled import rk4_sensitivities
+        return self._compiled("_discretizer")
+
+    def _compiled(self, attr: str):
+        """The compiled loop kept in ``attr``, built on first use (None: numpy)."""
+        if not self._use_kernel:
+            return None
+        if getattr(self, attr) is None:
+            from . import compiled
 
             fun, constants, jac = self.spec.dynamics_kernel
-            sens = rk4_sensitivities(fun, jac)
-            if sens is None:
+            loop = (compiled.rk4_propagator(fun, jac) if attr == "_propagator"
+                    else compiled.rk4_sensitivities(fun, jac))
+            if loop is None:  # numba not installed
                 self._use_kernel = False
                 return None
-            self._discretizer = (sens, constants)
-        return self._discretizer
+            setattr(self, attr, (loop, constants))
+        return getattr(self, attr)
 
     # --- helpers --------------------------------------------------------------------
     def _perturbed(self, X: np.ndarray, U: np.ndarray):
