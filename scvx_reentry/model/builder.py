@@ -208,7 +208,7 @@ class Model:
         self._tf: dict | None = None
         self._dynamics: Callable | None = None
         self._dynamics_jac: Callable | None = None
-        self._dynamics_kernel: tuple[Callable, np.ndarray] | None = None
+        self._dynamics_kernel: tuple[Callable, np.ndarray, Callable | None] | None = None
         self._path: list[dict] = []
         self._linear: list[dict] = []
         self._objective: dict | None = None
@@ -844,8 +844,9 @@ def _check_jacobian(spec: ProblemSpec, X, U, params, K: int) -> None:
                              "by zero, or tighten the bounds / give a guess")
 
 
-#: relative agreement required of a dynamics kernel with the dynamics (rounding only)
-KERNEL_RTOL = 1e-10
+#: relative agreement required of a dynamics kernel with the dynamics (rounding only), and
+#: of its Jacobian with the solver's (looser: that one may be the complex-step Jacobian)
+KERNEL_RTOL, KERNEL_JACOBIAN_RTOL = 1e-10, 1e-8
 
 
 def _check_kernel(spec: ProblemSpec, X, U, F, params) -> None:
@@ -869,18 +870,6 @@ def _check_kernel(spec: ProblemSpec, X, U, F, params) -> None:
             raise ModelError(f"dynamics kernel raised {type(exc).__name__}: {exc} at the default "
                              f"guess (node {k}); it must write f(x, u) into out (and the "
                              "Jacobians into A, B) for one point with scalar arithmetic") from None
-        if jac is not None:
-            for name, got, ref in (("A", A, A_ref[k]), ("B", B, B_ref[k])):
-                # each entry to rounding, relative to its row's largest
-                tol = 1e-8 * (np.abs(ref) + 1e-6 * np.max(np.abs(ref), axis=1, keepdims=True))
-                bad = np.argwhere(~(np.abs(got - ref) <= tol))
-                if bad.size:
-                    i, j = bad[0]
-                    raise ModelError(
-                        f"dynamics kernel jacobian: {name}[{i}, {j}] is {got[i, j]!r} at node "
-                        f"{k} of the default guess, the dynamics' Jacobian gives "
-                        f"{ref[i, j]!r}; it must be the Jacobian of the same dynamics, or "
-                        "leave it out of the kernel")
         tol = KERNEL_RTOL * (1.0 + np.abs(F[:, k]))
         bad = np.flatnonzero(~(np.abs(out - F[:, k]) <= tol))
         if bad.size:
@@ -890,6 +879,19 @@ def _check_kernel(spec: ProblemSpec, X, U, F, params) -> None:
                 f"{k} of the default guess, the dynamics give {F[i, k]!r}; the kernel must "
                 "compute the same dynamics (same constants, same state order), or leave "
                 "kernel=None")
+        if jac is not None:
+            for name, got, ref in (("A", A, A_ref[k]), ("B", B, B_ref[k])):
+                # each entry to rounding, relative to its row's largest
+                tol = KERNEL_JACOBIAN_RTOL * (np.abs(ref) + 1e-6 * np.max(np.abs(ref), axis=1,
+                                                                          keepdims=True))
+                bad = np.argwhere(~(np.abs(got - ref) <= tol))
+                if bad.size:
+                    i, j = bad[0]
+                    raise ModelError(
+                        f"dynamics kernel jacobian: {name}[{i}, {j}] is {got[i, j]!r} at node "
+                        f"{k} of the default guess, the dynamics' Jacobian gives "
+                        f"{ref[i, j]!r}; it must be the Jacobian of the same dynamics, or "
+                        "leave it out of the kernel")
 
 
 def _check_functions(spec: ProblemSpec) -> None:
