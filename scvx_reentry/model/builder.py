@@ -377,7 +377,8 @@ class Model:
             propagations, and with ``point_jacobian`` the discretizations, run compiled,
             several times faster (transcription/compiled.py). The kernel must not depend
             on the model's parameters; it is checked against ``fun`` (and ``jacobian``, or
-            the complex-step Jacobian) at the default guess when the model is frozen.
+            the complex-step Jacobian) at the default guess when the model is frozen, and
+            again with a solve's parameter values when they differ from the declared ones.
         """
         if not callable(fun):
             raise ModelTypeError(f"dynamics must be callable, got {type(fun).__name__}")
@@ -646,8 +647,12 @@ class Model:
             kind = f"fixed = {t['lower']:.6g}" if t["fixed"] else (
                 f"free in {rng(t['lower'], t['upper'])}, guess {t['guess']:.6g}")
             lines.append(f"  final time: {kind} s")
+        kernel = self._dynamics_kernel
         lines.append(f"  dynamics: {'set' if self._dynamics else 'NOT SET'}"
-                     + (" (analytic Jacobian)" if self._dynamics_jac else " (complex-step Jacobian)"))
+                     + (" (analytic Jacobian" if self._dynamics_jac else " (complex-step Jacobian")
+                     + ("" if kernel is None else ", point kernel"
+                        + (" with Jacobian" if kernel[2] is not None else ""))
+                     + ")")
         if self._path:
             lines.append(f"  {len(self._path)} nonconvex path constraints (linearized, buffered)")
             for d in self._path:
@@ -849,34 +854,73 @@ def _check_jacobian(spec: ProblemSpec, X, U, params, K: int) -> None:
 KERNEL_RTOL, KERNEL_JACOBIAN_RTOL = 1e-10, 1e-8
 
 
-def _check_kernel(spec: ProblemSpec, X, U, F, params) -> None:
-    """The point kernel, run as plain Python at every node of the default guess, must give
-    the derivatives ``F (n, K)`` of the dynamics to rounding, and its Jacobian those of
-    the solver's Jacobian (analytic or complex step)."""
+def check_kernel(spec: ProblemSpec, params: Mapping[str, float]) -> None:
+    """:func:`_check_kernel` with the parameter values ``params`` (a solve's, when they
+    differ from the declared ones: a kernel's constants cannot follow the parameters)."""
+    tau = np.linspace(0.0, 1.0, _CHECK_NODES)
+    X, U = default_guess_values(spec, tau)
+    changed = {k: v for k, v in params.items() if spec.parameters.get(k) != v}
+    _check_kernel(spec, X, U, params,
+                  where=f" with the parameters {changed} (a kernel's constants cannot follow "
+                  "the parameters: solve with Options(compiled_dynamics=False))")
+
+
+def _kernel_check_points(spec: ProblemSpec, X, U):
+    """The default guess ``X (n, K)``, ``U (m, K)`` and as many points moved off it by up
+    to 0.3 of each variable's scale (a fixed pattern, clipped to the bounds): at the guess
+    alone a term can vanish (cos(theta) at theta = pi/2) and hide a wrong kernel."""
+    K = X.shape[1]
+    def moved(A, kind):
+        sc = spec.vectors("scale", kind)[:, None]
+        lo, hi = spec.vectors("lower", kind)[:, None], spec.vectors("upper", kind)[:, None]
+        i = np.arange(A.shape[0])[:, None] + (0 if kind == "state" else spec.n)
+        pattern = np.sin(1.7 * np.arange(K)[None, :] + 0.9 * i + 0.3)
+        return np.clip(A + 0.3 * sc * pattern, lo, hi)
+    return (np.hstack([X, moved(X, "state")]), np.hstack([U, moved(U, "control")]))
+
+
+def _at(spec: ProblemSpec, x, u) -> str:
+    """The point ``x``, ``u`` by name, for a message."""
+    names = spec.state_names + spec.control_names
+    return "(" + ", ".join(f"{k}={v:.6g}" for k, v in zip(names, np.concatenate([x, u]))) + ")"
+
+
+def _check_kernel(spec: ProblemSpec, X, U, params, where: str = "") -> None:
+    """The point kernel, run as plain Python at every node of the default guess and at as
+    many points near it (:func:`_kernel_check_points`), must give the derivatives of the
+    dynamics to rounding, and its Jacobian those of the solver's Jacobian (analytic or
+    complex step). ``where`` is added to the message."""
     from ..transcription.derivatives import FunctionEvaluator
 
     fun, constants, jac = spec.dynamics_kernel
     n, m = spec.n, spec.m
+    X, U = _kernel_check_points(spec, X, U)
+    with np.errstate(all="ignore"):
+        F = check_dynamics_output(_evaluate(spec.dynamics, "dynamics", spec, X, U, params),
+                                  spec, X.shape[1])
     out, A, B = np.empty(n), np.empty((n, n)), np.empty((n, m))
     if jac is not None:
-        _, A_ref, B_ref = FunctionEvaluator(spec, params).dynamics_jacobian(X, U)
+        with np.errstate(all="ignore"):
+            _, A_ref, B_ref = FunctionEvaluator(spec, params).dynamics_jacobian(X, U)
     for k in range(F.shape[1]):
+        if not np.all(np.isfinite(F[:, k])):
+            continue  # a moved point where the dynamics are not defined
         x, u = np.array(X[:, k], float), np.array(U[:, k], float)
         try:
             fun(x, u, constants, out)
             if jac is not None:
                 jac(x, u, constants, A, B)
         except Exception as exc:
-            raise ModelError(f"dynamics kernel raised {type(exc).__name__}: {exc} at the default "
-                             f"guess (node {k}); it must write f(x, u) into out (and the "
+            raise ModelError(f"dynamics kernel raised {type(exc).__name__}: {exc} at "
+                             f"{_at(spec, x, u)}; it must write f(x, u) into out (and the "
                              "Jacobians into A, B) for one point with scalar arithmetic") from None
         tol = KERNEL_RTOL * (1.0 + np.abs(F[:, k]))
         bad = np.flatnonzero(~(np.abs(out - F[:, k]) <= tol))
         if bad.size:
             i = bad[0]
             raise ModelError(
-                f"dynamics kernel: derivative of {spec.state_names[i]!r} is {out[i]!r} at node "
-                f"{k} of the default guess, the dynamics give {F[i, k]!r}; the kernel must "
+                f"dynamics kernel: derivative of {spec.state_names[i]!r} is {float(out[i]):.10g} at "
+                f"{_at(spec, x, u)}{where}, the dynamics give {float(F[i, k]):.10g}; the kernel must "
                 "compute the same dynamics (same constants, same state order), or leave "
                 "kernel=None")
         if jac is not None:
@@ -888,9 +932,9 @@ def _check_kernel(spec: ProblemSpec, X, U, F, params) -> None:
                 if bad.size:
                     i, j = bad[0]
                     raise ModelError(
-                        f"dynamics kernel jacobian: {name}[{i}, {j}] is {got[i, j]!r} at node "
-                        f"{k} of the default guess, the dynamics' Jacobian gives "
-                        f"{ref[i, j]!r}; it must be the Jacobian of the same dynamics, or "
+                        f"dynamics kernel jacobian: {name}[{i}, {j}] is {float(got[i, j]):.10g} at "
+                        f"{_at(spec, x, u)}{where}, the dynamics' Jacobian gives "
+                        f"{float(ref[i, j]):.10g}; it must be the Jacobian of the same dynamics, or "
                         "leave it out of the kernel")
 
 
@@ -911,7 +955,7 @@ def _check_functions(spec: ProblemSpec) -> None:
     if spec.dynamics_jacobian is not None:
         _check_jacobian(spec, X, U, params, K)
     if spec.dynamics_kernel is not None:
-        _check_kernel(spec, X, U, F, params)
+        _check_kernel(spec, X, U, params)
     for pc in spec.path_constraints:
         item = f"path constraint {pc.name!r}"
         g = _pointwise(_evaluate(pc.fun, item, spec, X, U, params), item, K)

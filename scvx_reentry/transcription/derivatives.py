@@ -14,7 +14,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from ..errors import ModelError
-from ..model.builder import check_dynamics_output
+from ..model.builder import check_dynamics_output, check_kernel
 from ..model.spec import Namespace, ProblemSpec
 
 __all__ = ["FunctionEvaluator", "COMPLEX_STEP"]
@@ -37,6 +37,7 @@ class FunctionEvaluator:
         # the compiled RK4 of the dynamics' point kernel: built on first use (None: numpy)
         self._use_kernel = compiled and spec.dynamics_kernel is not None
         self._propagator = self._discretizer = None
+        self._kernel_checked = False  # against f at this evaluator's parameter values
 
     @property
     def kernel_propagator(self):
@@ -66,6 +67,9 @@ class FunctionEvaluator:
             if loop is None:  # numba not installed
                 self._use_kernel = False
                 return None
+            if self.params != dict(self.spec.parameters) and not self._kernel_checked:
+                check_kernel(self.spec, self.params)  # raises if the kernel disagrees
+                self._kernel_checked = True
             setattr(self, attr, (loop, constants))
         return getattr(self, attr)
 

@@ -220,3 +220,28 @@ def test_importable_kernels_are_compiled_in_a_generated_cached_module(tmp_path, 
     monkeypatch.setattr(compiled, "_COMPILED", {})
     assert compiled.rk4_propagator(local) is not None
     assert len(list(tmp_path.glob("scvx_reentry_kernels_*.py"))) == 1
+
+
+def test_kernel_that_ignores_a_changed_parameter_is_refused():
+    m = sr.Model("decay-rate")
+    m.state("x", initial=1.0, scale=1.0)
+    m.control("u", bounds=(-1.0, 1.0), scale=1.0)
+    m.parameter("a", 1.0)
+    m.final_time(fixed=1.0)
+    m.dynamics(lambda s, c, p: {"x": -p.a * s.x + c.u}, kernel=(_decay, [1.0]))
+    m.minimize(lagrange=lambda s, c, p: c.u**2)
+    assert "point kernel" in m.summary()
+    assert sr.solve(m, nodes=11).status is sr.Status.CONVERGED  # the declared a = 1
+    with pytest.raises(ModelError, match=r"with the parameters \{'a': 2.0\}"):
+        sr.solve(m, nodes=11, parameters={"a": 2.0})
+    slow = sr.solve(m, nodes=11, parameters={"a": 2.0},
+                    options=sr.Options(compiled_dynamics=False))
+    assert slow.status is sr.Status.CONVERGED
+
+
+def test_heat_limit_overrides_keep_the_reentry_kernel():
+    # the heat-rate limit is a parameter of the path constraint, not of the dynamics
+    veh = physics.vehicle("WB")
+    spec = reentry.reentry_model(veh, heat_rate_limit=1.5e6).freeze()
+    ev = FunctionEvaluator(spec, spec.merged_parameters({"qdot_max": 1.0e6}))
+    assert ev.kernel_propagator is not None
