@@ -261,7 +261,7 @@ def _load(point_fun, point_jacobian):
             folder = cache_dir()
             folder.mkdir(parents=True, exist_ok=True)
             path = folder / f"{name}.py"
-            if not path.exists():
+            if not path.exists() or path.read_text() != source:  # absent, or not ours
                 tmp = folder / f"{name}.{os.getpid()}.tmp"
                 tmp.write_text(source)
                 os.replace(tmp, path)  # atomic: concurrent processes write the same text

@@ -211,6 +211,12 @@ def test_importable_kernels_are_compiled_in_a_generated_cached_module(tmp_path, 
                                    physics.point_mass_3dof_point_jacobian) is not None
     (module,) = tmp_path.glob("scvx_reentry_kernels_*.py")
     text = module.read_text()
+    # a file of that name with other content is replaced, not imported
+    module.write_text("raise RuntimeError('not the generated module')\n")
+    monkeypatch.setattr(compiled, "_COMPILED", {})
+    assert compiled.rk4_propagator(physics.point_mass_3dof_point,
+                                   physics.point_mass_3dof_point_jacobian) is not None
+    assert module.read_text() == text
     assert "from scvx_reentry.physics.eom import point_mass_3dof_point as _point_fun" in text
     assert "cache=True" in text and "def _sensitivities" in text
     # a local kernel cannot be imported again: compiled in memory, nothing written
