@@ -195,10 +195,11 @@ class Options:
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     compiled_dynamics : bool
-        Run the RK4 propagations compiled when the dynamics come with a point kernel
-        (``model.dynamics(..., kernel=...)``, as the built-in reentry model does) and numba
-        is installed (``pip install scvx-reentry[fast]``); False: always numpy. The two
-        agree to rounding, not to the bit, so iteration histories can differ slightly.
+        Run the RK4 propagations (and, with a kernel Jacobian, the discretizations)
+        compiled when the dynamics come with a point kernel (``model.dynamics(...,
+        kernel=...)``, as the built-in reentry model does) and numba is installed (``pip
+        install scvx-reentry[fast]``); False: always numpy. The two agree to rounding, not
+        to the bit, so iteration histories can differ slightly.
     trust_region_norm : {"inf", "2"}
         Box trust region, or per-node 2-norm ball.
     max_subproblem_retries : int

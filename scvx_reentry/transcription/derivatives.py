@@ -34,7 +34,7 @@ class FunctionEvaluator:
         self._p = Namespace(self.params)
         self.n, self.m = spec.n, spec.m
         self._names = (spec.state_names, spec.control_names)
-        # the compiled RK4 of the dynamics' point kernel: built on first use (None: numpy)
+        # the compiled loops of the dynamics' point kernel: built on first use (None: numpy)
         self._use_kernel = compiled and spec.dynamics_kernel is not None
         self._propagator = self._discretizer = None
         self._kernel_checked = False  # against f at this evaluator's parameter values
