@@ -64,6 +64,17 @@ def cache_dir() -> Path:
 # `kernel` and `jacobian` are the compiled point kernels (never called from this module)
 kernel = jacobian = None
 
+
+def _plus_product(C, alpha, A, B, out):
+    """``out = C + alpha * (A @ B)`` for small 2-D arrays (``out`` distinct from ``B``)."""
+    for i in range(out.shape[0]):
+        for l in range(out.shape[1]):
+            acc = 0.0
+            for r in range(A.shape[1]):
+                acc += A[i, r] * B[r, l]
+            out[i, l] = C[i, l] + alpha * acc
+
+
 def _foh_control(U, k, j, stage, substeps, u):
     """Write into ``u`` the first-order-hold control of interval ``k`` at RK4 stage
     ``stage`` of substep ``j`` (as ``discretize._stage_controls``); return its weight."""
@@ -157,17 +168,8 @@ def _sensitivities(x_stage, U, tau, tf, substeps, c, interior):
                 cc = 1.0 if stage == 3 else 0.5
                 w = 1.0 if stage == 3 else 2.0
                 ch = cc * h
-                for i in range(n):
-                    for l in range(n):
-                        acc = 0.0
-                        for r in range(n):
-                            acc += a[stage, i, r] * P[r, l]
-                        Pn[i, l] = a[stage, i, l] + ch * acc
-                    for l in range(q):
-                        acc = 0.0
-                        for r in range(n):
-                            acc += a[stage, i, r] * Q[r, l]
-                        Qn[i, l] = E[stage, i, l] + ch * acc
+                _plus_product(a[stage], ch, a[stage], P, Pn)
+                _plus_product(E[stage], ch, a[stage], Q, Qn)
                 for i in range(n):
                     for l in range(n):
                         P[i, l] = Pn[i, l]
@@ -187,22 +189,14 @@ def _sensitivities(x_stage, U, tau, tf, substeps, c, interior):
                     for l in range(q):
                         Psi_int[k, saved, i, n + l] = G[k, i, l]
                 saved += 1
-            for i in range(n):
-                for l in range(n):
-                    acc = 0.0
-                    for r in range(n):
-                        acc += M[i, r] * Phi[k, r, l]
-                    Phi_n[i, l] = Phi[k, i, l] + acc
-                for l in range(q):
-                    acc = 0.0
-                    for r in range(n):
-                        acc += M[i, r] * G[k, r, l]
-                    G_n[i, l] = G[k, i, l] + acc + F[i, l]
+            # one substep: Phi <- Phi + M Phi, G <- G + M G + F
+            _plus_product(Phi[k], 1.0, M, Phi[k], Phi_n)
+            _plus_product(G[k], 1.0, M, G[k], G_n)
             for i in range(n):
                 for l in range(n):
                     Phi[k, i, l] = Phi_n[i, l]
                 for l in range(q):
-                    G[k, i, l] = G_n[i, l]
+                    G[k, i, l] = G_n[i, l] + F[i, l]
     return Phi, G, Psi_int
 
 
@@ -230,10 +224,12 @@ def _importable(fun) -> tuple[str, str] | None:
     return mod, name
 
 
-def _module_source(point_fun, point_jacobian, cache: bool, imports: str) -> str:
+def _module_source(with_jacobian: bool, cache: bool, imports: str) -> str:
+    """Source of a module of the compiled loops (the sensitivities only ``with_jacobian``),
+    after ``imports``, which bind ``_point_fun`` and ``_point_jacobian``."""
     loops = [inspect.getsource(_foh_control), inspect.getsource(_propagate)]
-    if point_jacobian is not None:
-        loops.append(inspect.getsource(_sensitivities))
+    if with_jacobian:
+        loops += [inspect.getsource(_plus_product), inspect.getsource(_sensitivities)]
     deco = _DECORATOR.format(cache=cache)
     return (imports + _HEADER + "\n\n" + "\n\n".join(deco + src for src in loops))
 
@@ -250,7 +246,7 @@ def _load(point_fun, point_jacobian):
         imports = f"from {where[0][0]} import {where[0][1]} as _point_fun\n"
         imports += (f"from {where[1][0]} import {where[1][1]} as _point_jacobian\n"
                     if point_jacobian is not None else "_point_jacobian = None\n")
-        source = _module_source(point_fun, point_jacobian, True, imports)
+        source = _module_source(point_jacobian is not None, True, imports)
         try:
             # the kernels' source is in the name: numba's cache would not see their edits
             stamp = hashlib.sha256("\n".join(
@@ -273,7 +269,7 @@ def _load(point_fun, point_jacobian):
         except OSError:
             pass  # no source to hash or no writable cache: compile in memory
     namespace = {"_point_fun": point_fun, "_point_jacobian": point_jacobian}
-    exec(compile(_module_source(point_fun, point_jacobian, False, ""),
+    exec(compile(_module_source(point_jacobian is not None, False, ""),
                  "<scvx_reentry kernels>", "exec"), namespace)
     return SimpleNamespace(**namespace)
 
