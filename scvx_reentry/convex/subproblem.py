@@ -37,6 +37,7 @@ from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
 from ..model.spec import ProblemSpec
 from ..transcription.linearize import constraint_sides
 from .active_set import ActiveSetQP
+from .parameter_map import ParameterMap
 from .penalties import penalty_expression
 
 __all__ = ["Subproblem", "SubproblemResult", "SubproblemStatus", "get_subproblem",
@@ -304,6 +305,9 @@ class Subproblem:
         self._active_prev: ActiveSetQP | None = None  # the last one built
         self._c_map = None  # how c enters the constraint vector (found on first use)
         self._x_map = None  # where the variables we read sit in a solver solution (same)
+        # the problem data as a function of the Parameters (None: not built yet; False:
+        # not usable, every solve goes through get_problem_data)
+        self._map: ParameterMap | None | bool = None
 
     @property
     def q(self) -> int:
@@ -347,8 +351,7 @@ class Subproblem:
                 if raw is not None:
                     method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
             elif hot_start and self._last is not None:
-                data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
-                                                                 solver_opts=opts)
+                data, chain, inv = self._problem_data(opts)
                 t_as = time.perf_counter()
                 raw = self._hot_start(data)
                 t_as = time.perf_counter() - t_as
@@ -357,8 +360,7 @@ class Subproblem:
                     self._remember(data, raw, chain, inv)
             if raw is None:
                 if data is None:
-                    data, chain, inv = self.problem.get_problem_data(cp.CLARABEL,
-                                                                     solver_opts=opts)
+                    data, chain, inv = self._problem_data(opts)
                 # a new Clarabel solver every time: reusing the solver object and
                 # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
                 # but made the answers depend on the problems solved before
@@ -400,6 +402,23 @@ class Subproblem:
         self._last = self._active = None
         return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel status {st}",
                                 solve_time=solve_time, wall_time=wall, iterations=iters)
+
+    def _problem_data(self, opts: dict):
+        """``get_problem_data(cp.CLARABEL)`` for the current Parameter values: by the
+        :class:`.ParameterMap` of this compiled problem once it has agreed with CVXPY's
+        data to the bit on the first solves, else by CVXPY (and from then on, if it ever
+        disagreed)."""
+        pmap = self._map
+        if pmap and pmap.verified:
+            found = pmap.apply()
+            if found is not None:
+                return found
+        data, chain, inv = self.problem.get_problem_data(cp.CLARABEL, solver_opts=opts)
+        if pmap is None:
+            pmap = self._map = ParameterMap.build(self.problem, data, chain, inv) or False
+        if pmap and not pmap.verified and not pmap.check(data, inv):
+            self._map = False
+        return data, chain, inv
 
     #: solver statuses whose solution is read directly (any other goes through CVXPY)
     _READ_STATUS = {"Solved": cp.OPTIMAL, "AlmostSolved": cp.OPTIMAL_INACCURATE}
