@@ -31,7 +31,6 @@ from types import SimpleNamespace
 
 import cvxpy as cp
 import numpy as np
-import scipy.sparse as sp
 from cvxpy.reductions.solvers.conic_solvers.conic_solver import ConicSolver
 
 from ..model.spec import ProblemSpec
@@ -106,6 +105,16 @@ def _assign_dense(p: cp.Parameter, v) -> None:
     p.save_value(arr)
 
 
+class _Entries:
+    """What ``Leaf.save_value(val, sparse_path=True)`` reads of a sparse value: the
+    entries ``val.data`` in the canonical order of the Parameter's sparsity pattern."""
+
+    __slots__ = ("data",)
+
+    def __init__(self, data: np.ndarray):
+        self.data = data
+
+
 class BlockParameter:
     """A sparse ``cp.Parameter`` with K blocks ``A_k (a, b)`` on its block diagonal.
 
@@ -132,15 +141,15 @@ class BlockParameter:
 
     def assign(self, blocks: np.ndarray) -> None:
         """Set the value from dense blocks ``(K, a, b)``."""
-        data = np.ascontiguousarray(blocks, dtype=float).ravel()
+        data = np.array(blocks, dtype=float).ravel()  # a copy: the caller may reuse it
         if data.size != self.rows.size:
             raise ValueError(f"parameter {self.param.name()!r} takes {self.K} blocks of "
                              f"shape ({self.a}, {self.b}), got {np.shape(blocks)}")
         # the entries are in the canonical order of the sparsity pattern by construction,
         # so CVXPY's check of the pattern (sort, compare, project: 1.2 ms a call at
-        # N = 100, 7 % of the time outside Clarabel) is skipped
-        self.param.save_value(sp.coo_array((data, (self.rows, self.cols)),
-                                           shape=self.shape), True)
+        # N = 100, 7 % of the time outside Clarabel) is skipped, and so is the sparse
+        # array whose entries save_value(..., sparse_path=True) would keep (0.14 ms)
+        self.param.save_value(_Entries(data), True)
 
 
 # Clarabel settings of every subproblem solve (Options.clarabel overrides them). Iterative
