@@ -201,6 +201,9 @@ class ActiveSetQP:
                                      np.full(rows_A, -self.REG)])
         self.Ku = sp.csc_matrix((np.empty(st.order.size), st.indices, st.indptr),
                                 shape=st.shape)
+        # its transpose, a CSR view of the same arrays (the data are swapped in below:
+        # building the view anew cost 0.1 ms a change)
+        self._KuT = self.Ku.T
         # same pattern: the earlier factorization's ordering serves (None: a new one)
         self.lu = previous.lu if previous is not None and previous._st is st else None
         self._set_working(self.ineq[self.active_rows(s, z, zero, nonneg)])
@@ -242,7 +245,7 @@ class ActiveSetQP:
         d22 = np.where(on, -self.REG, -1.0)
         vals[st.d] = d22
         self.Ku.data = vals[st.order]
-        self._KuT = self.Ku.T  # a view of the new data
+        self._KuT.data = self.Ku.data
         # K - diag(reg): the unregularized matrix the solutions are refined against
         self._diag = np.concatenate([self._Pdiag_reg, d22])
         self.reg = np.concatenate([np.full(n, self.REG), np.where(on, -self.REG, 0.0)])
