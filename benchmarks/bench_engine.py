@@ -1,7 +1,8 @@
 """Engine speed figures (issue 2) for a 6-state, 2-control problem (the wing-body reentry).
 
 Measures: one linearization + discretization at N=100; per-iteration time outside Clarabel
-vs Clarabel's own time; the first DPP compile at N=200; and that a second solve of the same
+vs Clarabel's own time; the subproblem's problem data by CVXPY and by its compiled
+parameter map applied directly; the first DPP compile at N=200; and that a second solve of the same
 structure with other parameter values pays no compile. Run: python benchmarks/bench_engine.py
 
 Every solve here is on the one grid named (``grid_continuation=False``): the figures are
@@ -30,6 +31,29 @@ def median_time(fn, repeat=20):
         fn()
         ts.append(time.perf_counter() - t0)
     return float(np.median(ts))
+
+
+def problem_data_times(spec, N):
+    """The subproblem's problem data by CVXPY's ``get_problem_data`` against the same data
+    by its compiled parameter map applied directly (convex/parameter_map.py), after a
+    solve has compiled the problem and trusted the map."""
+    import cvxpy as cp
+
+    from scvx_reentry import Options
+    from scvx_reentry.convex import get_subproblem
+
+    opts = Options(substeps=8)  # as the solves of main()
+    sub, cached = get_subproblem(spec, N, opts.trust_region_norm,
+                                 len(interior_steps(opts.substeps, opts.interior_points)),
+                                 proximal=opts.w_proximal > 0)
+    if not (cached and sub._map and sub._map.verified):
+        print(f"  N={N}: no trusted parameter map (every solve goes through get_problem_data)")
+        return
+    t_cvxpy = median_time(lambda: sub.problem.get_problem_data(cp.CLARABEL), 50)
+    t_map = median_time(sub._map.apply, 50)
+    print(f"  N={N}: subproblem data for new parameter values: CVXPY get_problem_data "
+          f"{1e3 * t_cvxpy:.2f} ms, its compiled map applied directly {1e3 * t_map:.2f} ms "
+          f"(median of 50)")
 
 
 def kkt_factorization_times(model, guess, N):
@@ -157,6 +181,7 @@ def main():
                         grid_continuation=False, qp_working_set=working_set)
             per_iteration_split(sol, N, working_set)
         if N == 100:
+            problem_data_times(spec, N)
             kkt_factorization_times(model, guess, N)
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,
                      parameters={"qdot_max": 1.0e6, "q_max": 300e3}, grid_continuation=False)

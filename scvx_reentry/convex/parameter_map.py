@@ -4,8 +4,9 @@ A DPP problem compiles once into sparse tensors: the problem data ``(P, q, A, b)
 Clarabel receives are linear in the vector ``p`` of all Parameter entries (with a constant
 1 appended). ``Problem.get_problem_data`` applies them on every call, but also walks the
 reduction chain, copies the lowered sparse Parameters and, for ``q``, multiplies a sparse
-tensor by ``p`` converted to a sparse column: 2.7 ms per call at N = 100, where the products
-themselves take 0.3 ms (a tenth of a wing-body iteration outside the QP solvers).
+tensor by ``p`` converted to a sparse column: 2.8 ms per call at N = 100, where the products
+themselves take 0.2 ms (``benchmarks/bench_engine.py``; a quarter of a wing-body iteration
+outside the QP solvers).
 
 :class:`ParameterMap` takes those tensors from CVXPY's compiled problem and applies them
 itself: the same products in the same order, so the data agree to the bit. It reads
