@@ -33,20 +33,29 @@ def median_time(fn, repeat=20):
     return float(np.median(ts))
 
 
-def problem_data_times(spec, N):
+def problem_data_times(model, guess, N):
     """The subproblem's problem data by CVXPY's ``get_problem_data`` against the same data
-    by its compiled parameter map applied directly (convex/parameter_map.py), after a
-    solve has compiled the problem and trusted the map."""
+    by its compiled parameter map applied directly (convex/parameter_map.py), on the
+    subproblem of a short solve (which compiles it and trusts the map)."""
     import cvxpy as cp
 
-    from scvx_reentry import Options
-    from scvx_reentry.convex import get_subproblem
+    from scvx_reentry.scvx import loop
 
-    opts = Options(substeps=8)  # as the solves of main()
-    sub, cached = get_subproblem(spec, N, opts.trust_region_norm,
-                                 len(interior_steps(opts.substeps, opts.interior_points)),
-                                 proximal=opts.w_proximal > 0)
-    if not (cached and sub._map and sub._map.verified):
+    captured = []
+    original = loop.get_subproblem
+
+    def capture(*args, **kwargs):
+        sub, cached = original(*args, **kwargs)
+        captured.append(sub)
+        return sub, cached
+
+    loop.get_subproblem = capture
+    try:
+        solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8, grid_continuation=False)
+    finally:
+        loop.get_subproblem = original
+    sub = captured[-1]
+    if not (sub._map and sub._map.verified):
         print(f"  N={N}: no trusted parameter map (every solve goes through get_problem_data)")
         return
     t_cvxpy = median_time(lambda: sub.problem.get_problem_data(cp.CLARABEL), 50)
@@ -181,7 +190,7 @@ def main():
                         grid_continuation=False, qp_working_set=working_set)
             per_iteration_split(sol, N, working_set)
         if N == 100:
-            problem_data_times(spec, N)
+            problem_data_times(model, guess, N)
             kkt_factorization_times(model, guess, N)
         sol2 = solve(model, nodes=N, guess=guess, max_iterations=3, substeps=8,
                      parameters={"qdot_max": 1.0e6, "q_max": 300e3}, grid_continuation=False)
