@@ -20,7 +20,7 @@ from __future__ import annotations
 import keyword
 import math
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping
 
 import numpy as np
 

@@ -31,8 +31,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..transcription.discretize import interval_blocks
-
 __all__ = ["BlockBFGS", "initial_block", "cost_gradient_blocks", "refined_blocks"]
 
 

@@ -273,7 +273,6 @@ class _Loop:
         radius = opts.radius_initial
         failures = 0
         self._say(format_header())
-        last = None  # last subproblem result
         ref_res = None  # the subproblem result that produced the current reference
         try:
             for it in range(1, opts.max_iterations + 1):
@@ -297,7 +296,6 @@ class _Loop:
                                             f"(last: {res.message})", lin, ref_res)
                     continue
                 failures = 0
-                last = res
                 cand, lin_c, bad, J_c, dZ, dtf, step, t_disc = self._candidate(res)
                 quadratic = _model_quadratic(chol, dZ, dtf, spec.n)
                 nu_m, s_m = model_residuals(lin, dZ, dtf, sc.z_scale, sc.tf_scale)
@@ -335,7 +333,6 @@ class _Loop:
                     more = another_correction(rho, rho_j, opts.correction_progress)
                     cand, lin_c, bad, J_c, dZ, dtf, step, _ = cj
                     res, rho, corrected = res_j, rho_j, True
-                    last = res
                     if not more:
                         break
                 sub.set_parameters({"c": c_base})
