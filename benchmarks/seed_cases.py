@@ -2,7 +2,8 @@
 and a fingerprint of the iteration history, for comparing two versions of the code.
 
 Each case is solved by ``problems.rizvi2012.study.solve_case`` (the study's clustered grid
-and initial guess) with the library's defaults, or with the options given as JSON. The
+and initial guess) with the library's defaults, or with the options given as JSON; the
+time per iteration is given for each grid of the grid continuation, coarsest first. The
 fingerprint is a SHA-256 of every iteration's penalized cost, as exact floats: equal
 fingerprints mean histories identical to the bit, so a change that should not alter the
 path can be checked exactly, whatever the machine's speed. Times are wall times of the
@@ -54,10 +55,16 @@ def main(argv=None) -> int:
         dt = time.perf_counter() - t0
         grids = Counter(r.nodes for r in sol.history)
         per_grid = " + ".join(f"{k} on {n}" for n, k in sorted(grids.items()))
+        stages = sol.timing.get("grids") or [dict(nodes=sol.history[-1].nodes,
+                                                  iterations=sol.iterations,
+                                                  total_s=sol.timing["total_s"])]
+        per_it = " / ".join(f"{1e3 * g['total_s'] / max(g['iterations'], 1):.1f}"
+                            for g in stages)
         total_it += sol.iterations
         total_t += dt
         print(f"{name:7s} {sol.status.name:12s} {sol.iterations:4d} iterations ({per_grid}), "
-              f"objective {sol.objective:.8f}, {dt:6.2f} s, history {fingerprint(sol)}",
+              f"objective {sol.objective:.8f}, {dt:6.2f} s ({per_it} ms per iteration), "
+              f"history {fingerprint(sol)}",
               flush=True)
     print(f"total   {total_it} iterations, {total_t:.2f} s")
     return 0

@@ -192,6 +192,15 @@ class Options:
         seeded random guesses of ``problems.rizvi2012.robustness`` took 1715 iterations
         and 64 s instead of 1811 and 97 s (docs/algorithm.md, section 9, "Grid
         continuation").
+    coarse_path_points : int or None
+        Path-constraint points inside every interval on the coarse grids of a grid
+        continuation (at most ``coarse_substeps - 1`` and at most the last grid's); 0
+        (default): the nodes only; None: as many as the substeps allow
+        (``min(path_points_per_interval, coarse_substeps - 1)``). The last grid imposes
+        ``path_points_per_interval`` whatever this is. Each interior point is a row and a
+        buffer of the subproblem: without them a coarse iteration cost 20-45 % less on
+        the seed cases, and 216 seeded random guesses took 14 % less time with the same
+        iterations and successes (docs/algorithm.md, section 9, "Grid continuation").
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     compiled_dynamics : bool
@@ -253,6 +262,7 @@ class Options:
     grid_continuation: bool = True
     coarsest_nodes: int = 40
     coarse_substeps: int | None = 4
+    coarse_path_points: int | None = 0
     substeps: int = 8
     compiled_dynamics: bool = True
     trust_region_norm: str = "inf"
@@ -297,6 +307,12 @@ class Options:
                  and not isinstance(self.coarse_substeps, bool) and self.coarse_substeps >= 1),
              "coarse_substeps", "must be an integer >= 1 or None",
              "e.g. 4, or None for substeps on every grid")
+        need(self.coarse_path_points is None
+             or (isinstance(self.coarse_path_points, int)
+                 and not isinstance(self.coarse_path_points, bool)
+                 and self.coarse_path_points >= 0),
+             "coarse_path_points", "must be an integer >= 0 or None",
+             "e.g. 0 (the nodes only), or None for as many as coarse_substeps allow")
         for f in ("max_iterations", "substeps", "max_subproblem_retries", "stall_iterations"):
             v = getattr(self, f)
             need(isinstance(v, int) and not isinstance(v, bool) and v >= 1, f,
@@ -355,10 +371,11 @@ class Options:
         with the path points inside the intervals limited to the coarse substeps."""
         S = self.substeps if self.coarse_substeps is None else min(self.coarse_substeps,
                                                                    self.substeps)
-        points = self.path_points_per_interval
+        points = min(self.interior_points, S - 1)
+        if self.coarse_path_points is not None:
+            points = min(points, self.coarse_path_points)
         return self.replace(tol_cost=max(self.tol_cost, self.tol_cost_coarse), substeps=S,
-                            path_points_per_interval=None if points is None
-                            else min(points, S - 1))
+                            path_points_per_interval=points)
 
     def replace(self, **changes) -> "Options":
         """A copy with some options changed (validated)."""
