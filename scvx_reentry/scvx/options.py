@@ -198,7 +198,7 @@ class Options:
         (default): the nodes only; None: as many as the substeps allow
         (``min(path_points_per_interval, coarse_substeps - 1)``). The last grid imposes
         ``path_points_per_interval`` whatever this is. Each interior point is a row and a
-        buffer of the subproblem: without them a coarse iteration cost 20-45 % less on
+        buffer of the subproblem: without them a coarse iteration cost 7-45 % less on
         the seed cases, and 216 seeded random guesses took 14 % less time with the same
         iterations and successes (docs/algorithm.md, section 9, "Grid continuation").
     substeps : int
