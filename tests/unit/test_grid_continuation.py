@@ -125,9 +125,8 @@ def test_an_infeasible_coarse_grid_hands_on_its_penalty_weights():
 
 def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
     """Every grid but the last uses Options.coarse_substeps RK4 steps per interval and
-    Options.coarse_path_points path points inside each interval (0 by default, at most
-    the substeps allow); the last uses substeps and path_points_per_interval; None keeps
-    them everywhere."""
+    path points limited to them (or to Options.coarse_path_points); the last uses
+    substeps and path_points_per_interval; None keeps them everywhere."""
     from scvx_reentry.scvx import loop
 
     seen = []
@@ -140,13 +139,12 @@ def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
     monkeypatch.setattr(loop._Loop, "__init__", spy)
     sol = sr.solve(brachistochrone(), nodes=201)
     assert sol.status is sr.Status.CONVERGED
-    assert seen == [(51, 4, 0, 1e-4), (101, 4, 0, 1e-4), (201, 8, 7, 1e-6)]
+    assert seen == [(51, 4, 3, 1e-4), (101, 4, 3, 1e-4), (201, 8, 7, 1e-6)]
     seen.clear()
-    sr.solve(brachistochrone(), nodes=201, coarse_path_points=None)
-    assert [s[1:3] for s in seen] == [(4, 3), (4, 3), (8, 7)]
+    sr.solve(brachistochrone(), nodes=201, coarse_path_points=0)
+    assert [s[1:3] for s in seen] == [(4, 0), (4, 0), (8, 7)]  # the nodes only
     seen.clear()
-    same = sr.solve(brachistochrone(), nodes=201, coarse_substeps=None,
-                    coarse_path_points=None)
+    same = sr.solve(brachistochrone(), nodes=201, coarse_substeps=None)
     assert [s[1:3] for s in seen] == [(8, 7)] * 3
     assert same.tf == pytest.approx(sol.tf, rel=1e-6)
     seen.clear()
@@ -158,9 +156,9 @@ def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
 def test_coarse_grid_options():
     o = sr.Options(substeps=8, path_points_per_interval=5, coarse_substeps=2)
     c = o.coarse_grid()
-    assert (c.substeps, c.path_points_per_interval, c.tol_cost) == (2, 0, o.tol_cost_coarse)
-    c = o.replace(coarse_path_points=None).coarse_grid()
-    assert (c.substeps, c.path_points_per_interval) == (2, 1)  # as the substeps allow
+    assert (c.substeps, c.path_points_per_interval, c.tol_cost) == (2, 1, o.tol_cost_coarse)
+    c = o.replace(coarse_path_points=0).coarse_grid()
+    assert (c.substeps, c.path_points_per_interval) == (2, 0)  # the nodes only
     c = o.replace(coarse_substeps=None, coarse_path_points=3).coarse_grid()
     assert (c.substeps, c.path_points_per_interval) == (8, 3)
     assert sr.Options(tol_cost=1e-3).coarse_grid().tol_cost == 1e-3  # never tighter
