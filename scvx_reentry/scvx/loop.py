@@ -134,18 +134,38 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     infeasible_handed_on = []  # the grids that ended INFEASIBLE and started the next one
     start, sol, curvature, penalty = guess, None, None, None
     coarse = opts.coarse_grid()
+    coarse_all_points = opts.replace(coarse_path_points=None).coarse_grid()
     for i, grid in enumerate(grids):
         if opts.verbose:
             print(f"grid continuation: grid {i + 1} of {len(grids)}, N = {grid.N}")
         last = i == len(grids) - 1
-        loop = _Loop(spec, grid, opts if last else coarse, params, start, curvature=curvature,
-                     penalty=penalty)
-        sol = loop.run()
-        history += [replace(r, iteration=len(history) + j + 1)
-                    for j, r in enumerate(sol.history)]
-        timings.append(sol.timing)
-        stages.append(dict(nodes=grid.N, status=sol.status.name, iterations=sol.iterations,
-                           objective=sol.objective, total_s=sol.timing["total_s"]))
+        stage_opts = opts if last else coarse
+        while True:
+            loop = _Loop(spec, grid, stage_opts, params, start, curvature=curvature,
+                         penalty=penalty)
+            sol = loop.run()
+            history += [replace(r, iteration=len(history) + j + 1)
+                        for j, r in enumerate(sol.history)]
+            timings.append(sol.timing)
+            stages.append(dict(nodes=grid.N, status=sol.status.name,
+                               iterations=sol.iterations, objective=sol.objective,
+                               total_s=sol.timing["total_s"],
+                               path_points=stage_opts.interior_points))
+            # a coarse grid that imposed fewer path points than its substeps allow
+            # (Options.coarse_path_points) and ended INFEASIBLE other than at a
+            # stationary point is solved again with all of them, from the same start:
+            # without the points it can miss the stationary point that lets the next
+            # grid start from its trajectory instead of from the guess
+            if (last or sol.status is not Status.INFEASIBLE
+                    or loop.infeasible_verdict == "stationary" or not loop.sides):
+                break
+            full = coarse_all_points
+            if stage_opts.interior_points >= full.interior_points:
+                break
+            if opts.verbose:
+                print(f"grid continuation: N = {grid.N} again with "
+                      f"{full.interior_points} path points inside each interval")
+            stage_opts = full
         if sol.status is Status.INTERRUPTED:
             break
         # an INFEASIBLE grid hands on its trajectory only if its verdict came at a

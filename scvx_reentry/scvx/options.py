@@ -194,16 +194,15 @@ class Options:
         continuation").
     coarse_path_points : int or None
         Path-constraint points inside every interval on the coarse grids of a grid
-        continuation (at most ``coarse_substeps - 1`` and at most the last grid's); None
-        (default): as many as the substeps allow (``min(path_points_per_interval,
-        coarse_substeps - 1)``); 0: the nodes only. The last grid imposes
-        ``path_points_per_interval`` whatever this is. Each interior point is a row and a
-        buffer of the subproblem: with 0, a coarse iteration of the feasible seed cases
-        cost 7-45 % less and 216 seeded random guesses took 14 % less time with the same
-        iterations and successes, but the infeasible waverider at 5 MW/m^2 took 7.5 s
-        instead of 3.1 s at N = 100 and 17 s instead of 3 s at N = 200 (its coarse grids
-        ended INFEASIBLE by the stall test, so the next grid started from the guess
-        again); docs/algorithm.md, section 9, "Grid continuation".
+        continuation (at most ``coarse_substeps - 1`` and at most the last grid's); 0
+        (default): the nodes only; None: as many as the substeps allow
+        (``min(path_points_per_interval, coarse_substeps - 1)``). The last grid imposes
+        ``path_points_per_interval`` whatever this is. A coarse grid with fewer points
+        that ends INFEASIBLE other than at a stationary point is solved again with all
+        of them. Each interior point is a row and a buffer of the subproblem: with 0, a
+        coarse iteration of the feasible seed cases cost 7-45 % less, and 216 seeded
+        random guesses took 11 % less time (docs/algorithm.md, section 9, "Grid
+        continuation").
     substeps : int
         Fixed RK4 steps per interval in the discretization.
     compiled_dynamics : bool
@@ -265,7 +264,7 @@ class Options:
     grid_continuation: bool = True
     coarsest_nodes: int = 40
     coarse_substeps: int | None = 4
-    coarse_path_points: int | None = None
+    coarse_path_points: int | None = 0
     substeps: int = 8
     compiled_dynamics: bool = True
     trust_region_norm: str = "inf"

@@ -1,5 +1,7 @@
 """Grid continuation (Options.grid_continuation): coarse grids first, each from the last."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -125,8 +127,9 @@ def test_an_infeasible_coarse_grid_hands_on_its_penalty_weights():
 
 def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
     """Every grid but the last uses Options.coarse_substeps RK4 steps per interval and
-    path points limited to them (or to Options.coarse_path_points); the last uses
-    substeps and path_points_per_interval; None keeps them everywhere."""
+    Options.coarse_path_points path points inside each interval (0 by default, at most
+    the substeps allow); the last uses substeps and path_points_per_interval; None keeps
+    them everywhere."""
     from scvx_reentry.scvx import loop
 
     seen = []
@@ -139,12 +142,13 @@ def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
     monkeypatch.setattr(loop._Loop, "__init__", spy)
     sol = sr.solve(brachistochrone(), nodes=201)
     assert sol.status is sr.Status.CONVERGED
-    assert seen == [(51, 4, 3, 1e-4), (101, 4, 3, 1e-4), (201, 8, 7, 1e-6)]
+    assert seen == [(51, 4, 0, 1e-4), (101, 4, 0, 1e-4), (201, 8, 7, 1e-6)]
     seen.clear()
-    sr.solve(brachistochrone(), nodes=201, coarse_path_points=0)
-    assert [s[1:3] for s in seen] == [(4, 0), (4, 0), (8, 7)]  # the nodes only
+    sr.solve(brachistochrone(), nodes=201, coarse_path_points=None)
+    assert [s[1:3] for s in seen] == [(4, 3), (4, 3), (8, 7)]  # as the substeps allow
     seen.clear()
-    same = sr.solve(brachistochrone(), nodes=201, coarse_substeps=None)
+    same = sr.solve(brachistochrone(), nodes=201, coarse_substeps=None,
+                    coarse_path_points=None)
     assert [s[1:3] for s in seen] == [(8, 7)] * 3
     assert same.tf == pytest.approx(sol.tf, rel=1e-6)
     seen.clear()
@@ -156,9 +160,9 @@ def test_the_coarse_grids_integrate_with_coarse_substeps(monkeypatch):
 def test_coarse_grid_options():
     o = sr.Options(substeps=8, path_points_per_interval=5, coarse_substeps=2)
     c = o.coarse_grid()
-    assert (c.substeps, c.path_points_per_interval, c.tol_cost) == (2, 1, o.tol_cost_coarse)
-    c = o.replace(coarse_path_points=0).coarse_grid()
-    assert (c.substeps, c.path_points_per_interval) == (2, 0)  # the nodes only
+    assert (c.substeps, c.path_points_per_interval, c.tol_cost) == (2, 0, o.tol_cost_coarse)
+    c = o.replace(coarse_path_points=None).coarse_grid()
+    assert (c.substeps, c.path_points_per_interval) == (2, 1)  # as the substeps allow
     c = o.replace(coarse_substeps=None, coarse_path_points=3).coarse_grid()
     assert (c.substeps, c.path_points_per_interval) == (8, 3)
     assert sr.Options(tol_cost=1e-3).coarse_grid().tol_cost == 1e-3  # never tighter
@@ -193,3 +197,59 @@ def test_a_coarse_grid_infeasible_by_the_stall_test_hands_on_the_guess(monkeypat
     fine = [r.penalized_cost for r in sol.history if r.nodes == 101]
     assert fine == [r.penalized_cost for r in direct.history]
     assert "finer ones started from its trajectory" not in sol.message
+
+
+def _floor_model(name: str) -> sr.Model:
+    """The brachistochrone with a path constraint (a floor above the free optimum's
+    lowest point), so that its subproblems have path-constraint rows."""
+    m = brachistochrone(name)
+    m.path_constraint("floor", lambda s, c, p: s.y, lower=-5.1)
+    return m
+
+
+@pytest.mark.parametrize("verdict, repeated", [("stalled", True), ("stationary", False)])
+def test_a_coarse_grid_with_fewer_path_points_is_solved_again_before_a_stall_verdict(
+        monkeypatch, verdict, repeated):
+    """A coarse grid that imposed fewer path points than its substeps allow
+    (coarse_path_points = 0) and ended INFEASIBLE other than at a stationary point is
+    solved again with all of them, from the same start; a stationary verdict is handed on
+    as it is. (The verdicts are forced here on a feasible problem.)"""
+    run = _Loop.run
+    seen = []
+
+    def infeasible_coarse(self):
+        sol = run(self)
+        seen.append((self.grid.N, self.opts.interior_points))
+        if self.grid.N == 51:
+            self.infeasible_verdict = verdict
+            sol = replace(sol, status=sr.Status.INFEASIBLE)
+        return sol
+
+    monkeypatch.setattr(_Loop, "run", infeasible_coarse)
+    sol = sr.solve(_floor_model(f"floor-{verdict}"), nodes=101)
+    points = [(g["nodes"], g["path_points"]) for g in sol.timing["grids"]]
+    if repeated:
+        assert seen == points == [(51, 0), (51, 3), (101, 7)]
+    else:
+        assert seen == points == [(51, 0), (101, 7)]
+    assert sol.status is sr.Status.CONVERGED
+    assert sol.iterations == sum(g["iterations"] for g in sol.timing["grids"])
+    assert sol["y"].min() >= -5.1 - 1e-6 and sol.tf > 1.8013  # the floor binds
+
+
+def test_no_repeat_without_path_constraints(monkeypatch):
+    """Without path constraints the point count changes nothing: no repeat."""
+    run = _Loop.run
+    seen = []
+
+    def infeasible_coarse(self):
+        sol = run(self)
+        seen.append(self.grid.N)
+        if self.grid.N == 51:
+            self.infeasible_verdict = "stalled"
+            sol = replace(sol, status=sr.Status.INFEASIBLE)
+        return sol
+
+    monkeypatch.setattr(_Loop, "run", infeasible_coarse)
+    sr.solve(brachistochrone(), nodes=101)
+    assert seen == [51, 101]
