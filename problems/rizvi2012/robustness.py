@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -35,6 +34,7 @@ from scvx_reentry import Guess, Options, physics, reentry, solve, solve_continua
 from scvx_reentry.transcription import Grid
 
 from .cases import CASES, Case
+from .make_docs import _git
 from .study import GRID_CLUSTERING, STUDY_OPTIONS, build
 
 __all__ = ["random_guess", "run"]
@@ -149,17 +149,6 @@ def ipopt_from(case: Case, sol, n_intervals: int = 99) -> float | None:
     res = nr.solve_case(case.vehicle, case.heat_limit_MW, case.drag, n_intervals=n_intervals,
                         guess=(tt, Z, U, sol.tf), mesh=(), verify=False)
     return float(res["Rcross_km"]) if res["success"] else None
-
-
-def _git() -> str:
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                              text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True).stdout.strip()
-        return head + (" (with uncommitted changes)" if dirty else "")
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
 
 
 def write_docs(results: dict, out: Path, command: str, seed: int, git_state: str,
