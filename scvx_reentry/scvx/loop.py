@@ -126,7 +126,9 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     its quasi-Newton blocks (and penalty weights, if it ended INFEASIBLE at a stationary
     point; after an INFEASIBLE verdict of the stall test or of a collapsed trust region
     the next grid starts from ``guess`` again, with none of them), the coarse grids
-    with ``Options.coarse_grid()`` (``tol_cost_coarse``, ``coarse_substeps``), and return
+    with ``Options.coarse_grid()`` (``tol_cost_coarse``, ``coarse_substeps``,
+    ``coarse_path_points``; a coarse grid with fewer path points that ends INFEASIBLE by
+    the stall test or a collapsed trust region is solved again with all of them), and return
     the last grid's solution with the whole history (iterations numbered across the grids,
     each record carrying its grid size ``nodes``), the times summed over the grids and
     ``timing['grids']``, one summary per grid."""
@@ -156,16 +158,14 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
             # stationary point is solved again with all of them, from the same start:
             # without the points it can miss the stationary point that lets the next
             # grid start from its trajectory instead of from the guess
-            if (last or sol.status is not Status.INFEASIBLE
-                    or loop.infeasible_verdict == "stationary" or not loop.sides):
-                break
-            full = coarse_all_points
-            if stage_opts.interior_points >= full.interior_points:
+            if (last or sol.status is not Status.INFEASIBLE or not loop.sides
+                    or loop.infeasible_verdict == "stationary"
+                    or stage_opts.interior_points >= coarse_all_points.interior_points):
                 break
             if opts.verbose:
                 print(f"grid continuation: N = {grid.N} again with "
-                      f"{full.interior_points} path points inside each interval")
-            stage_opts = full
+                      f"{coarse_all_points.interior_points} path points inside each interval")
+            stage_opts = coarse_all_points
         if sol.status is Status.INTERRUPTED:
             break
         # an INFEASIBLE grid hands on its trajectory only if its verdict came at a

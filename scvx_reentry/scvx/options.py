@@ -370,7 +370,8 @@ class Options:
     def coarse_grid(self) -> "Options":
         """The options of the coarse grids of a grid continuation: ``tol_cost_coarse``
         (if looser than ``tol_cost``) and ``coarse_substeps`` (if fewer than ``substeps``),
-        with the path points inside the intervals limited to the coarse substeps."""
+        with the path points inside the intervals limited to the coarse substeps and to
+        ``coarse_path_points``."""
         S = self.substeps if self.coarse_substeps is None else min(self.coarse_substeps,
                                                                    self.substeps)
         points = min(self.interior_points, S - 1)
