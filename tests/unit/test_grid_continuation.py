@@ -207,13 +207,9 @@ def _floor_model(name: str) -> sr.Model:
     return m
 
 
-@pytest.mark.parametrize("verdict, repeated", [("stalled", True), ("stationary", False)])
-def test_a_coarse_grid_with_fewer_path_points_is_solved_again_before_a_stall_verdict(
-        monkeypatch, verdict, repeated):
-    """A coarse grid that imposed fewer path points than its substeps allow
-    (coarse_path_points = 0) and ended INFEASIBLE other than at a stationary point is
-    solved again with all of them, from the same start; a stationary verdict is handed on
-    as it is. (The verdicts are forced here on a feasible problem.)"""
+def _force_coarse_verdict(monkeypatch, verdict: str) -> list:
+    """Make every 51-node grid end INFEASIBLE with ``verdict``; returns the list that
+    collects ``(N, interior points)`` of each grid solved."""
     run = _Loop.run
     seen = []
 
@@ -226,6 +222,17 @@ def test_a_coarse_grid_with_fewer_path_points_is_solved_again_before_a_stall_ver
         return sol
 
     monkeypatch.setattr(_Loop, "run", infeasible_coarse)
+    return seen
+
+
+@pytest.mark.parametrize("verdict, repeated", [("stalled", True), ("stationary", False)])
+def test_a_coarse_grid_with_fewer_path_points_is_solved_again_before_a_stall_verdict(
+        monkeypatch, verdict, repeated):
+    """A coarse grid that imposed fewer path points than its substeps allow
+    (coarse_path_points = 0) and ended INFEASIBLE other than at a stationary point is
+    solved again with all of them, from the same start; a stationary verdict is handed on
+    as it is. (The verdicts are forced here on a feasible problem.)"""
+    seen = _force_coarse_verdict(monkeypatch, verdict)
     sol = sr.solve(_floor_model(f"floor-{verdict}"), nodes=101)
     points = [(g["nodes"], g["path_points"]) for g in sol.timing["grids"]]
     if repeated:
@@ -239,17 +246,6 @@ def test_a_coarse_grid_with_fewer_path_points_is_solved_again_before_a_stall_ver
 
 def test_no_repeat_without_path_constraints(monkeypatch):
     """Without path constraints the point count changes nothing: no repeat."""
-    run = _Loop.run
-    seen = []
-
-    def infeasible_coarse(self):
-        sol = run(self)
-        seen.append(self.grid.N)
-        if self.grid.N == 51:
-            self.infeasible_verdict = "stalled"
-            sol = replace(sol, status=sr.Status.INFEASIBLE)
-        return sol
-
-    monkeypatch.setattr(_Loop, "run", infeasible_coarse)
+    seen = _force_coarse_verdict(monkeypatch, "stalled")
     sr.solve(brachistochrone(), nodes=101)
-    assert seen == [51, 101]
+    assert [N for N, _ in seen] == [51, 101]
