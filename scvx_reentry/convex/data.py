@@ -93,13 +93,15 @@ def scaled_dynamics(sc: Scaling, disc) -> tuple[np.ndarray, np.ndarray]:
 def iteration_values(sub: Subproblem, sc: Scaling, ref: Reference, lin: Linearization,
                      radius: float, w_virtual, w_buffer: float,
                      w_proximal: float, state_radius_factor: float,
-                     hess_chol: np.ndarray, bounds: dict) -> dict:
+                     hess_chol: np.ndarray, bounds: dict,
+                     dynamics: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     """Values that change every iteration: dynamics, constraint rows, cost, trust region.
 
     ``hess_chol (K, d, d)`` are the Cholesky factors of the quasi-Newton blocks,
-    ``bounds`` the :func:`scaled_bounds` of the spec.
+    ``bounds`` the :func:`scaled_bounds` of the spec, ``dynamics`` the
+    :func:`scaled_dynamics` of ``lin.disc`` if already computed.
     """
-    M, chat = scaled_dynamics(sc, lin.disc)
+    M, chat = scaled_dynamics(sc, lin.disc) if dynamics is None else dynamics
     K, n = chat.shape
     pt = sc.tf_scale
     Xh, Uh, tfh = scaled_reference(sc, ref)

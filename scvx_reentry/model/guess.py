@@ -101,9 +101,9 @@ def project(spec: ProblemSpec, X: np.ndarray, U: np.ndarray, tf: float
     conditions and final-time bounds (exact values for fixed conditions)."""
     ft = spec.final_time
     tf = float(np.clip(tf, ft.lower, ft.upper))
-    X = np.clip(X, spec.vectors("lower", "state"), spec.vectors("upper", "state"))
-    U = np.clip(U, spec.vectors("lower", "control"), spec.vectors("upper", "control"))
-    for row, which in ((0, "initial"), (-1, "final")):
-        lo, hi = spec.boundary_arrays(which)
-        X[row] = np.clip(X[row], lo, hi)
+    xlo, xhi, ulo, uhi, x0lo, x0hi, xflo, xfhi = spec.projection_bounds
+    X = np.clip(X, xlo, xhi)
+    U = np.clip(U, ulo, uhi)
+    X[0] = np.clip(X[0], x0lo, x0hi)
+    X[-1] = np.clip(X[-1], xflo, xfhi)
     return X, U, tf

@@ -223,6 +223,18 @@ class ProblemSpec:
     def control_names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.controls)
 
+    @cached_property  # read at every trial point (model.guess.project)
+    def projection_bounds(self) -> tuple[np.ndarray, ...]:
+        """``(x_lower, x_upper, u_lower, u_upper, x0_lower, x0_upper, xf_lower, xf_upper)``:
+        the variable bounds ``(n,)``/``(m,)`` and the initial and final conditions ``(n,)``
+        (read-only arrays)."""
+        arrays = (self.vectors("lower", "state"), self.vectors("upper", "state"),
+                  self.vectors("lower", "control"), self.vectors("upper", "control"),
+                  *self.boundary_arrays("initial"), *self.boundary_arrays("final"))
+        for a in arrays:
+            a.flags.writeable = False
+        return arrays
+
     def vectors(self, attr: str, kind: str) -> np.ndarray:
         """Array of one attribute over the states (``kind="state"``) or controls."""
         seq = self.states if kind == "state" else self.controls

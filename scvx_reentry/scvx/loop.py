@@ -254,6 +254,7 @@ class _Loop:
         self.bfgs = BlockBFGS(K, initial_block(spec.n, spec.m, opts.hessian_initial,
                                                opts.control_smoothing), curvature)
         self.zero_chol = np.zeros((K, d, d))
+        self._scaled_cache: list = []  # (disc, scaled_dynamics(disc)) of _scaled
         # how the last infeasibility test was reached: "stationary", "stalled" or
         # "collapsed" (the grid continuation hands an INFEASIBLE grid on only at the first)
         self.infeasible_verdict: str | None = None
@@ -262,6 +263,16 @@ class _Loop:
     def _linearize(self, ref: Reference, evaluated: Linearization | None = None) -> Linearization:
         return linearize(self.spec, self.ev, self.grid, ref, self.opts.substeps, self.interior,
                          evaluated)
+
+    def _scaled(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray]:
+        """``scaled_dynamics`` of ``lin.disc``, kept for the last two linearizations (each
+        is needed by the curvature update and by the next subproblem)."""
+        for disc, value in self._scaled_cache:
+            if disc is lin.disc:
+                return value
+        value = scaled_dynamics(self.sc, lin.disc)
+        self._scaled_cache = [(lin.disc, value)] + self._scaled_cache[:1]
+        return value
 
     def _cost(self, lin: Linearization) -> float:
         return nonlinear_cost(lin, self.sc.x_scale, self.w_state, self.w_buffer)
@@ -302,7 +313,7 @@ class _Loop:
                                                     self.w_state, self.w_buffer,
                                                     opts.w_proximal,
                                                     opts.state_radius_factor,
-                                                    chol, bounds))
+                                                    chol, bounds, self._scaled(lin)))
                 res = self._solve_subproblem(settings,
                                              hot_start=opts.qp_hot_start and opts.qp_working_set)
                 if res.status is SubproblemStatus.FAILED:
@@ -550,8 +561,8 @@ class _Loop:
         """BFGS update of the interval blocks from the step and the change of the gradient
         of the Lagrangian ``J + sum lambda_k (x_{k+1} - F_k(w_k))`` (scaled)."""
         sc, n = self.sc, self.spec.n
-        M_r, _ = scaled_dynamics(sc, lin.disc)
-        M_c, _ = scaled_dynamics(sc, lin_c.disc)
+        M_r, _ = self._scaled(lin)
+        M_c, _ = self._scaled(lin_c)
         zs, ts = sc.z_scale, sc.tf_scale
         y = (-np.einsum("kij,ki->kj", M_c - M_r, lam)
              + cost_gradient_blocks(lin_c.cost_grad_z * zs, lin_c.cost_grad_tf * ts, n)
