@@ -111,23 +111,6 @@ class BlockBFGS:
         try:
             return np.linalg.cholesky(self.B)
         except np.linalg.LinAlgError:
-            pass
-        # the blocks that fail are among those whose smallest eigenvalue is at round-off
-        # of their largest: test only those one by one (one batched eigvalsh instead of K
-        # factorizations); if a failing block escaped the screen, test every block
-        try:
-            w = np.linalg.eigvalsh(self.B)
-            suspects = np.flatnonzero(~(w[:, 0] > 1e-12 * np.abs(w).max(axis=1)))
-        except np.linalg.LinAlgError:
-            suspects = range(self.B.shape[0])
-        for k in suspects:
-            try:
-                np.linalg.cholesky(self.B[k])
-            except np.linalg.LinAlgError:
-                self.B[k] = self.B0
-        try:
-            return np.linalg.cholesky(self.B)
-        except np.linalg.LinAlgError:
             for k in range(self.B.shape[0]):
                 try:
                     np.linalg.cholesky(self.B[k])

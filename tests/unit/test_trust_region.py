@@ -318,10 +318,9 @@ def test_filter_refuses_points_that_an_entry_dominates():
     assert not flt.acceptable(0.04, -2.4)   # dominated by the second entry
 
 
-def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness(monkeypatch):
+def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness():
     """Blocks whose factorization fails (a zero or a round-off negative eigenvalue) go back
-    to B0, the others keep their values: the batched eigenvalue screen picks the suspects,
-    and without it every block is tested one by one."""
+    to B0, the others keep their values."""
     from scvx_reentry.scvx.curvature import BlockBFGS
 
     rng = np.random.default_rng(5)
@@ -335,14 +334,5 @@ def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness(monkeypatch):
     bfgs = BlockBFGS(K, B0, start=B)
     C = bfgs.cholesky()
     np.testing.assert_allclose(np.einsum("kij,klj->kil", C, C), bfgs.B, rtol=1e-12, atol=1e-12)
-    for k in range(K):
-        np.testing.assert_array_equal(bfgs.B[k], B0 if k in (1, 4) else B[k])
-    # without the screen (eigvalsh fails) every block is tested: the same resets
-    def no_eigvalsh(_):
-        raise np.linalg.LinAlgError("eigenvalues did not converge")
-
-    monkeypatch.setattr(np.linalg, "eigvalsh", no_eigvalsh)
-    bfgs = BlockBFGS(K, B0, start=B)
-    bfgs.cholesky()
     for k in range(K):
         np.testing.assert_array_equal(bfgs.B[k], B0 if k in (1, 4) else B[k])
