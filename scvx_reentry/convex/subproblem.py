@@ -93,15 +93,14 @@ class _SparseParameter(cp.Parameter):
 
 
 def _assign_dense(p: cp.Parameter, v) -> None:
-    """``p.value = v`` for a dense Parameter, with CVXPY's projection check run only for
-    the nonnegative ones (the others have no attribute to check; the check costs 0.1 ms
-    a call, 40 calls an iteration)."""
-    if p.attributes["nonneg"]:
-        p.value = v
-        return
+    """``p.value = v`` for a dense Parameter, with its shape (and, for a nonnegative one,
+    its sign) checked here instead of by CVXPY's generic attribute check (0.1 ms a call,
+    40 calls an iteration)."""
     arr = np.array(v, dtype=float)  # a copy: the caller may reuse its array
     if arr.shape != p.shape:
         raise ValueError(f"parameter {p.name()!r} has shape {p.shape}, got {arr.shape}")
+    if p.attributes["nonneg"] and not np.all(arr >= 0.0):
+        raise ValueError(f"parameter {p.name()!r} must be nonnegative")
     p.save_value(arr)
 
 
