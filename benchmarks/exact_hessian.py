@@ -25,21 +25,20 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import seed_cases  # noqa: E402
 from problems.rizvi2012.cases import CASES  # noqa: E402
 from problems.rizvi2012.study import STUDY_OPTIONS, solve_case  # noqa: E402
 from scvx_reentry.convex.data import scaled_dynamics  # noqa: E402
 from scvx_reentry.scvx import loop  # noqa: E402
 from scvx_reentry.transcription.discretize import discretize, interval_blocks  # noqa: E402
 
-FEASIBLE = [c.name for c in CASES if not (c.vehicle == "WR" and c.heat_limit_MW == 5.0)]
 STEP = 1e-6  # forward-difference step in scaled units
 
 
@@ -142,23 +141,13 @@ def patched(mode: str, clip: str, final_nodes: int, report: list | None = None):
     return undo
 
 
-def run(mode: str, clip: str, nodes: int, cases: list[str]) -> list[str]:
-    by_name = {c.name: c for c in CASES}
+def run(mode: str, clip: str, nodes: int, cases: list[str]) -> None:
+    """:func:`seed_cases.run` with the exact blocks of ``mode`` installed."""
     undo = patched(mode, clip, nodes)
-    lines, total = [], 0
     try:
-        for name in cases:
-            t0 = time.perf_counter()
-            sol, _ = solve_case(by_name[name], nodes, options=STUDY_OPTIONS)
-            dt = time.perf_counter() - t0
-            grids = Counter(r.nodes for r in sol.history)
-            per = " + ".join(f"{k} on {n}" for n, k in sorted(grids.items()))
-            total += sol.iterations
-            lines.append(f"  {name:7s} {sol.status.name:10s} {sol.iterations:4d} iterations "
-                         f"({per}), objective {sol.objective:.8f}, {dt:5.2f} s")
+        seed_cases.run(cases, nodes, STUDY_OPTIONS)
     finally:
         undo()
-    return lines + [f"  total {total} iterations"]
 
 
 def main(argv=None) -> int:
@@ -167,7 +156,7 @@ def main(argv=None) -> int:
                    choices=["every", "fine-start", "fine-every"])
     p.add_argument("--clip", nargs="+", default=["abs", "floor"], choices=["abs", "floor"])
     p.add_argument("--nodes", type=int, default=100)
-    p.add_argument("--cases", nargs="+", default=FEASIBLE, choices=[c.name for c in CASES])
+    p.add_argument("--cases", nargs="+", default=seed_cases.FEASIBLE, choices=[c.name for c in CASES])
     args = p.parse_args(argv)
     report: list[str] = []
     undo = patched("bfgs", "abs", args.nodes, report)
@@ -178,11 +167,11 @@ def main(argv=None) -> int:
     print("difference quotients at the first update of the last grid, WR_inf:")
     print("\n".join(report))
     print("BFGS blocks (the library's default):")
-    print("\n".join(run("bfgs", "abs", args.nodes, args.cases)), flush=True)
+    run("bfgs", "abs", args.nodes, args.cases)
     for mode in args.mode:
         for clip in args.clip:
             print(f"exact blocks, --mode {mode} --clip {clip}:")
-            print("\n".join(run(mode, clip, args.nodes, args.cases)), flush=True)
+            run(mode, clip, args.nodes, args.cases)
     return 0
 
 

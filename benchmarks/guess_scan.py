@@ -21,14 +21,15 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import seed_cases  # noqa: E402
 from problems.rizvi2012.cases import CASES  # noqa: E402
 from problems.rizvi2012.study import GRID_CLUSTERING, STUDY_OPTIONS, build  # noqa: E402
 from scvx_reentry import reentry, solve  # noqa: E402
 from scvx_reentry.transcription import Grid  # noqa: E402
 
 DEG = np.pi / 180
-FEASIBLE = [c.name for c in CASES if not (c.vehicle == "WR" and c.heat_limit_MW == 5.0)]
 
 
 def main(argv=None) -> int:
@@ -37,7 +38,7 @@ def main(argv=None) -> int:
                    help="constant angles of attack of the guess (deg)")
     p.add_argument("--sigma", nargs="+", type=float, default=[-15, -22, -30, -45, -60],
                    help="constant bank angles of the guess (deg)")
-    p.add_argument("--cases", nargs="+", default=FEASIBLE, choices=[c.name for c in CASES])
+    p.add_argument("--cases", nargs="+", default=seed_cases.FEASIBLE, choices=[c.name for c in CASES])
     p.add_argument("--nodes", type=int, default=100)
     args = p.parse_args(argv)
     tau = Grid.clustered(args.nodes, GRID_CLUSTERING).tau

@@ -17,17 +17,15 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from collections import Counter
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+import seed_cases  # noqa: E402
 from problems.rizvi2012.cases import CASES  # noqa: E402
-from problems.rizvi2012.study import STUDY_OPTIONS, solve_case  # noqa: E402
+from problems.rizvi2012.study import STUDY_OPTIONS  # noqa: E402
 from scvx_reentry.scvx import loop  # noqa: E402
-
-FEASIBLE = [c.name for c in CASES if not (c.vehicle == "WR" and c.heat_limit_MW == 5.0)]
 
 
 def accept_every_finite_step(rho, radius, opts, step_fraction=1.0):
@@ -38,30 +36,15 @@ def accept_every_finite_step(rho, radius, opts, step_fraction=1.0):
     return True, radius
 
 
-def run(cases, nodes: int, options) -> list[str]:
-    by_name = {c.name: c for c in CASES}
-    lines, total = [], 0
-    for name in cases:
-        t0 = time.perf_counter()
-        sol, _ = solve_case(by_name[name], nodes, options=options)
-        dt = time.perf_counter() - t0
-        grids = Counter(r.nodes for r in sol.history)
-        per = " + ".join(f"{k} on {n}" for n, k in sorted(grids.items()))
-        total += sol.iterations
-        lines.append(f"  {name:7s} {sol.status.name:14s} {sol.iterations:4d} iterations "
-                     f"({per}), objective {sol.objective:.8f}, {dt:5.2f} s")
-    return lines + [f"  total {total} iterations"]
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--weights", nargs="+", type=float, default=[0.01, 0.1, 1.0, 10.0])
     p.add_argument("--radius", type=float, default=10.0)
     p.add_argument("--nodes", type=int, default=100)
-    p.add_argument("--cases", nargs="+", default=FEASIBLE, choices=[c.name for c in CASES])
+    p.add_argument("--cases", nargs="+", default=seed_cases.FEASIBLE, choices=[c.name for c in CASES])
     args = p.parse_args(argv)
     print(f"ratio test (the library's defaults), N = {args.nodes}:")
-    print("\n".join(run(args.cases, args.nodes, STUDY_OPTIONS)), flush=True)
+    seed_cases.run(args.cases, args.nodes, STUDY_OPTIONS)
     original = loop.update_radius
     loop.update_radius = accept_every_finite_step
     try:
@@ -69,7 +52,7 @@ def main(argv=None) -> int:
             opts = STUDY_OPTIONS.replace(w_proximal=w, radius_initial=args.radius,
                                          radius_max=args.radius, backtracking=0)
             print(f"PTR, w_proximal = {w:g}, radius {args.radius:g}:")
-            print("\n".join(run(args.cases, args.nodes, opts)), flush=True)
+            seed_cases.run(args.cases, args.nodes, opts)
     finally:
         loop.update_radius = original
     return 0

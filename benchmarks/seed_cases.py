@@ -39,19 +39,15 @@ def fingerprint(sol) -> str:
     return h.hexdigest()[:12]
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--nodes", type=int, default=100)
-    p.add_argument("--options", default="{}", help="Options overrides as a JSON object")
-    p.add_argument("--cases", nargs="+", default=FEASIBLE,
-                   choices=[c.name for c in CASES])
-    args = p.parse_args(argv)
-    opts = STUDY_OPTIONS.replace(**json.loads(args.options))
+def run(cases: list[str], nodes: int, options) -> tuple[int, float]:
+    """Solve the named cases with ``options`` and print one line each (status,
+    iterations per grid, objective, time, ms per iteration per grid, fingerprint) and a
+    total; returns ``(iterations, seconds)`` summed over the cases."""
     by_name = {c.name: c for c in CASES}
     total_it, total_t = 0, 0.0
-    for name in args.cases:
+    for name in cases:
         t0 = time.perf_counter()
-        sol, _ = solve_case(by_name[name], args.nodes, options=opts)
+        sol, _ = solve_case(by_name[name], nodes, options=options)
         dt = time.perf_counter() - t0
         grids = Counter(r.nodes for r in sol.history)
         per_grid = " + ".join(f"{k} on {n}" for n, k in sorted(grids.items()))
@@ -62,11 +58,22 @@ def main(argv=None) -> int:
                             for g in stages)
         total_it += sol.iterations
         total_t += dt
-        print(f"{name:7s} {sol.status.name:12s} {sol.iterations:4d} iterations ({per_grid}), "
+        print(f"{name:7s} {sol.status.name:14s} {sol.iterations:4d} iterations ({per_grid}), "
               f"objective {sol.objective:.8f}, {dt:6.2f} s ({per_it} ms per iteration), "
               f"history {fingerprint(sol)}",
               flush=True)
-    print(f"total   {total_it} iterations, {total_t:.2f} s")
+    print(f"total   {total_it} iterations, {total_t:.2f} s", flush=True)
+    return total_it, total_t
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--nodes", type=int, default=100)
+    p.add_argument("--options", default="{}", help="Options overrides as a JSON object")
+    p.add_argument("--cases", nargs="+", default=FEASIBLE,
+                   choices=[c.name for c in CASES])
+    args = p.parse_args(argv)
+    run(args.cases, args.nodes, STUDY_OPTIONS.replace(**json.loads(args.options)))
     return 0
 
 
