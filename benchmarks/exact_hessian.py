@@ -15,7 +15,8 @@ block, and solves the five feasible seed cases at N = 100:
 
 It first checks the difference quotients at the first update of the last grid of WR inf:
 for random steps ``s`` of two sizes, how well ``H s`` and the BFGS blocks' ``B s``
-predict the change of the gradient ``y``, and how many blocks are indefinite. It is an
+predict the change of the gradient ``y``, and how many blocks (and their control and
+``t_f`` parts) are indefinite. It is an
 experiment on the library's internals (it patches ``_Loop``), not part of it. Run:
 
     python benchmarks/exact_hessian.py [--mode every fine-start fine-every] [--clip abs floor]
@@ -92,9 +93,13 @@ def check(lp, ref, lam) -> list[str]:
     g0 = lagrangian_gradient(lp, X, U, tf, lam)
     w = np.linalg.eigvalsh(0.5 * (H + np.swapaxes(H, 1, 2)))
     indefinite = int(np.sum(w[:, 0] < -1e-8 * np.abs(w).max(axis=1)))
+    Hs = 0.5 * (H + np.swapaxes(H, 1, 2))
+    wu = np.linalg.eigvalsh(Hs[:, n:, n:])  # the controls' and t_f's part of each block
     out = [f"  N = {lp.grid.N}: {indefinite} of {H.shape[0]} blocks indefinite; eigenvalues "
            f"from {w.min():.3g} to {w.max():.3g}; |H - H'| / |H| = "
-           f"{np.linalg.norm(H - np.swapaxes(H, 1, 2)) / np.linalg.norm(H):.1e}"]
+           f"{np.linalg.norm(H - np.swapaxes(H, 1, 2)) / np.linalg.norm(H):.1e}",
+           f"  their [u_k, u_k+1, t_f] parts: {int(np.sum(wu[:, 0] < 0))} of {H.shape[0]} "
+           f"indefinite, eigenvalues from {wu.min():.3g} to {wu.max():.3g}"]
     rng = np.random.default_rng(0)
     for size in (1e-3, 1e-4):
         dZ = rng.normal(size=X.shape[:1] + (n + lp.spec.m,)) * size
