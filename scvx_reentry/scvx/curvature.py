@@ -76,9 +76,14 @@ def refined_blocks(B: np.ndarray, tau_coarse: np.ndarray, tau_fine: np.ndarray) 
 
 
 class BlockBFGS:
-    """Damped BFGS blocks ``B (K, d, d)``, each starting from the matrix ``B0 (d, d)``."""
+    """Damped BFGS blocks ``B (K, d, d)``, each starting from the matrix ``B0 (d, d)``;
+    ``damping`` is Powell's threshold (``Options.bfgs_damping``, the same default): the
+    curvature a block keeps along a step, relative to its own, where the Lagrangian's is
+    lower."""
 
-    def __init__(self, K: int, B0: np.ndarray, start: np.ndarray | None = None):
+    def __init__(self, K: int, B0: np.ndarray, start: np.ndarray | None = None,
+                 damping: float = 0.2):
+        self.damping = float(damping)
         self.B0 = np.array(B0, float)
         self.B = np.broadcast_to(self.B0, (K,) + self.B0.shape).copy()
         if start is not None:  # e.g. refined_blocks of a coarser grid's blocks
@@ -95,7 +100,8 @@ class BlockBFGS:
         sBs = np.einsum("ki,ki->k", s, Bs)
         sy = np.einsum("ki,ki->k", s, y)
         ok = sBs > 1e-14 * max(1.0, float(np.max(sBs, initial=0.0)))
-        theta = np.where(sy >= 0.2 * sBs, 1.0, 0.8 * sBs / np.maximum(sBs - sy, 1e-300))
+        c = self.damping
+        theta = np.where(sy >= c * sBs, 1.0, (1.0 - c) * sBs / np.maximum(sBs - sy, 1e-300))
         r = theta[:, None] * y + (1.0 - theta)[:, None] * Bs
         sr = np.einsum("ki,ki->k", s, r)
         ok &= sr > 0

@@ -252,7 +252,8 @@ class _Loop:
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
         self.bfgs = BlockBFGS(K, initial_block(spec.n, spec.m, opts.hessian_initial,
-                                               opts.control_smoothing), curvature)
+                                               opts.control_smoothing), curvature,
+                              opts.bfgs_damping)
         self.zero_chol = np.zeros((K, d, d))
         self._scaled_cache: list = []  # (disc, scaled_dynamics(disc)) of _scaled
         # how the last infeasibility test was reached: "stationary", "stalled" or

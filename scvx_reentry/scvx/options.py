@@ -161,6 +161,17 @@ class Options:
     hessian_initial : float
         Initial blocks ``B_k = hessian_initial * I + control_smoothing * D' D`` (scaled
         units).
+    bfgs_damping : float
+        Powell's damping threshold of the BFGS update, in (0, 1): a block whose curvature
+        along its step ``s' y`` is below ``bfgs_damping * s' B s`` is updated with ``y``
+        moved towards ``B s`` until it equals that (Nocedal & Wright, Procedure 18.2, with
+        0.2). The Lagrangian's blocks are indefinite (docs/algorithm.md, section 9), so
+        the threshold sets how much curvature a block keeps along a step where it has
+        none. 0.3 against the default 0.2 on the seed study: 208 instead of 206 of 216
+        random-guess runs within 0.5 %, 4 % fewer iterations, 16 % less time; but the
+        stiffer model lets the stopping test pass early elsewhere: the brachistochrone on
+        51 nodes stops 1e-4 above its optimal time with a control 0.1 rad off at four
+        nodes (docs/algorithm.md, section 9).
     control_smoothing : float
         Curvature of the initial quasi-Newton blocks against steps whose control change
         differs between an interval's two nodes (``D w_k = du_{k+1} - du_k``, scaled
@@ -260,6 +271,7 @@ class Options:
     path_points_per_interval: int | None = None
     quasi_newton: bool = True
     hessian_initial: float = 1e-3
+    bfgs_damping: float = 0.2
     control_smoothing: float = 1.0
     grid_continuation: bool = True
     coarsest_nodes: int = 40
@@ -342,6 +354,9 @@ class Options:
              and self.rho0 < self.rho1 < self.rho2 <= 1.0 + 1e-12 and self.rho0 >= -1.0,
              "rho0", f"thresholds must increase: rho0 < rho1 < rho2 <= 1 (got {self.rho0}, "
              f"{self.rho1}, {self.rho2})", "e.g. rho0=0, rho1=0.25, rho2=0.7")
+        need(isinstance(self.bfgs_damping, (int, float)) and not isinstance(self.bfgs_damping, bool)
+             and 0 < self.bfgs_damping < 1, "bfgs_damping", "must be a number in (0, 1)",
+             "e.g. 0.2 (the default, Powell's)")
         need(isinstance(self.control_smoothing, (int, float))
              and math.isfinite(self.control_smoothing) and self.control_smoothing >= 0,
              "control_smoothing", "must be a finite number >= 0", "e.g. 1.0, or 0 to disable")

@@ -336,3 +336,30 @@ def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness():
     np.testing.assert_allclose(np.einsum("kij,klj->kil", C, C), bfgs.B, rtol=1e-12, atol=1e-12)
     for k in range(K):
         np.testing.assert_array_equal(bfgs.B[k], B0 if k in (1, 4) else B[k])
+
+
+@pytest.mark.parametrize("damping", [0.2, 0.3, 0.6])
+def test_bfgs_damping_sets_the_curvature_kept_along_a_step_with_too_little(damping):
+    """Powell's rule: where ``s'y < c s'Bs`` the updated block has ``s'B+s = c s'Bs``
+    (``c = damping``); where ``s'y`` is large enough it is the plain BFGS secant
+    ``B+ s = y``."""
+    from scvx_reentry.scvx.curvature import BlockBFGS
+
+    rng = np.random.default_rng(7)
+    d = 4
+    A = rng.normal(size=(d, d))
+    B0 = A @ A.T + np.eye(d)
+    s = rng.normal(size=(2, d))
+    y = np.vstack([-0.5 * B0 @ s[0], 3.0 * B0 @ s[1]])  # negative / ample curvature
+    bfgs = BlockBFGS(2, B0, damping=damping)
+    bfgs.update(s, y)
+    sBs = s[0] @ B0 @ s[0]
+    assert s[0] @ bfgs.B[0] @ s[0] == pytest.approx(damping * sBs, rel=1e-10)
+    np.testing.assert_allclose(bfgs.B[1] @ s[1], y[1], rtol=1e-10)
+    assert np.all(np.linalg.eigvalsh(bfgs.B) > 0)
+
+
+@pytest.mark.parametrize("bad", [0.0, 1.0, -0.1, True, "0.2"])
+def test_bfgs_damping_must_lie_strictly_between_0_and_1(bad):
+    with pytest.raises(OptionsError, match="bfgs_damping"):
+        Options(bfgs_damping=bad)
