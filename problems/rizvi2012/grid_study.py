@@ -20,7 +20,7 @@ import sys
 import time
 from pathlib import Path
 
-from .cases import CASES, TABLE3, Case
+from .cases import CASES, TABLE3
 from .make_docs import _git, _label, _versions, reference
 from .study import solve_case, summarize
 

@@ -601,7 +601,7 @@ def figures_section(study) -> str:
     fig = FIG_SUBDIR.as_posix()
     out = ["## 3. Figures (the paper's Figs. 4-11)\n",
            "Solid lines: converged cases, from the re-integrated trajectory (dense output of "
-           f"`Solution.verify()`)." + note + " Boundaries in the h-V plane are "
+           "`Solution.verify()`)." + note + " Boundaries in the h-V plane are "
            "V = Vmax(h) from `physics.heat_rate_velocity_bound` (each heat-rate limit of the "
            "vehicle) and `physics.dynamic_pressure_velocity_bound` (q = 320 kPa); the "
            "feasible side is to the left of each.\n"]

@@ -69,7 +69,6 @@ def case_inputs(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS) 
     ``scvx-reentry reproduce`` can skip a case it has already solved."""
     import hashlib
     import json
-    from dataclasses import asdict
 
     from scvx_reentry import __version__
     from scvx_reentry.solution.io import _options_dict
