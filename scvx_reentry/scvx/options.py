@@ -168,10 +168,10 @@ class Options:
         0.2). The Lagrangian's blocks are indefinite (docs/algorithm.md, section 9), so
         the threshold sets how much curvature a block keeps along a step where it has
         none. 0.3 against the default 0.2 on the seed study: 208 instead of 206 of 216
-        random-guess runs within 0.5 %, 4 % fewer iterations; but the
-        stiffer model lets the stopping test pass early elsewhere: the brachistochrone on
-        51 nodes stops 1e-4 above its optimal time with a control 0.1 rad off at four
-        nodes (docs/algorithm.md, section 9).
+        random-guess runs within 0.5 %, 4 % fewer iterations; but the stiffer model lets
+        the stopping test pass early elsewhere: the brachistochrone on 51 nodes stops 1e-4
+        above its optimal time with its control 0.1 rad off at two nodes
+        (docs/algorithm.md, section 9).
     control_smoothing : float
         Curvature of the initial quasi-Newton blocks against steps whose control change
         differs between an interval's two nodes (``D w_k = du_{k+1} - du_k``, scaled
