@@ -11,7 +11,8 @@ control problems and its convergence properties"), in the names of the code:
    ``rho = (J_ref - J_c) / (J_ref - L)``.
 4. Stopping test on the candidate: a small step (``step <= tol_step``, or a step strictly
    inside the trust region whose predicted decrease ``J_ref - L`` is at most
-   ``tol_cost * max(1, |J_ref|)``) and ``max|nu| <= tol_virtual``,
+   ``tol_cost * max(1, |J_ref|)``, on ``cost_test_passes`` iterations in a row) and
+   ``max|nu| <= tol_virtual``,
    ``max s <= tol_buffer``, nonlinear defects ``<= tol_defect`` and violations
    ``<= tol_buffer``: CONVERGED. A small step that fails the feasibility part: INFEASIBLE.
 5. Second-order corrections (up to ``second_order_correction`` of them): while
@@ -248,6 +249,7 @@ class _Loop:
             self.infeasible_measure = penalty["infeasible_measure"]
         self.resets = 0  # trust-region resets so far
         self.pinned = 0  # accepted steps in a row at radius_min
+        self.cost_passes = 0  # iterations in a row whose step passed the cost test
         self.filter = Filter()  # the points f-type steps left (trust_region.Filter)
         self.stall: list[tuple[float, float]] = []
         K, d = grid.N - 1, spec.n + 2 * spec.m + 1
@@ -448,10 +450,12 @@ class _Loop:
                 # small step: tiny, or strictly inside the trust region (so L is the
                 # model's own minimum) with a tiny predicted decrease
                 inside = fraction < 0.99
+                cost_small = (step_length == 1.0 and inside
+                              and -round_off(J_ref) <= J_ref - L
+                              <= opts.tol_cost * max(1.0, abs(J_ref)))
+                self.cost_passes = self.cost_passes + 1 if cost_small else 0
                 small = step_length == 1.0 and (
-                    step <= opts.tol_step or
-                    (inside and -round_off(J_ref) <= J_ref - L
-                     <= opts.tol_cost * max(1.0, abs(J_ref))))
+                    step <= opts.tol_step or self.cost_passes >= opts.cost_test_passes)
                 # sum of virtual controls and buffers (scaled): the infeasibility measure
                 measure = float(np.abs(res.nu).sum() + _buffers(res).sum())
                 stalled = self._stalled(vmax, smax, J_ref if not accepted else J_c, measure)

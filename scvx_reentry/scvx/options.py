@@ -83,6 +83,13 @@ class Options:
         (so the quadratic model's own minimum) whose predicted decrease of the penalized
         cost is at most ``tol_cost * max(1, |J|)`` (Mao et al.'s ``Delta L`` criterion,
         here a Newton decrement of the quasi-Newton model).
+    cost_test_passes : int
+        Consecutive iterations whose step must pass that cost test before it counts (1,
+        the default: the first). A model stiffer than the Lagrangian predicts less of
+        the remaining gain than there is, and one small prediction can stop a solve
+        short: with 1, the brachistochrone with a linear wall (docs/quickstart.md,
+        section 5) stops 3e-4 s above its optimum; with 2 it reaches it, for 4 % more
+        iterations on the seed study (docs/algorithm.md, section 9).
     tol_cost_coarse : float
         ``tol_cost`` on every grid of a grid continuation but the last (the larger of
         the two). A coarse grid only starts the next one, whose optimum differs from its
@@ -256,6 +263,7 @@ class Options:
     w_proximal: float = 0.0
     tol_step: float = 1e-7
     tol_cost: float = 1e-6
+    cost_test_passes: int = 1
     tol_cost_coarse: float = 1e-4
     tol_virtual: float = 1e-6
     tol_buffer: float = 1e-6
@@ -354,6 +362,9 @@ class Options:
              and self.rho0 < self.rho1 < self.rho2 <= 1.0 + 1e-12 and self.rho0 >= -1.0,
              "rho0", f"thresholds must increase: rho0 < rho1 < rho2 <= 1 (got {self.rho0}, "
              f"{self.rho1}, {self.rho2})", "e.g. rho0=0, rho1=0.25, rho2=0.7")
+        need(isinstance(self.cost_test_passes, int) and not isinstance(self.cost_test_passes, bool)
+             and self.cost_test_passes >= 1, "cost_test_passes", "must be an integer >= 1",
+             "e.g. 1 (the default) or 2")
         need(isinstance(self.bfgs_damping, (int, float)) and not isinstance(self.bfgs_damping, bool)
              and 0 < self.bfgs_damping < 1, "bfgs_damping", "must be a number in (0, 1)",
              "e.g. 0.2 (the default, Powell's)")

@@ -56,6 +56,34 @@ def test_max_iterations_is_not_converged():
     assert "after 2 iterations" in sol.message
 
 
+def test_a_second_cost_test_pass_takes_the_walled_brachistochrone_to_its_optimum():
+    """docs/quickstart.md section 5: with a linear wall the quasi-Newton model, still
+    stiffer than the Lagrangian, predicts too little of the remaining gain, and the first
+    small prediction stops the solve 3e-4 s above the optimum of the same 51-node
+    transcription (found with tol_cost=1e-9). Requiring the cost test on two consecutive
+    iterations (Options.cost_test_passes) reaches that optimum to the 1e-6 s that
+    tol_cost allows, at the price of more iterations."""
+    def wall_model():
+        m = brachistochrone("brachistochrone-wall")
+        m.minimize(m.tf)
+        m.linear_constraint("wall", {"y": 1.0, "x": 0.5}, lower=-1.5)
+        return m
+
+    optimum = sr.solve(wall_model(), nodes=51, tol_cost=1e-9)
+    once = sr.solve(wall_model(), nodes=51)
+    twice = sr.solve(wall_model(), nodes=51, cost_test_passes=2)
+    assert all(s.status is sr.Status.CONVERGED for s in (optimum, once, twice))
+    assert once.tf - optimum.tf > 1e-4  # the early stop this option is for
+    assert twice.tf == pytest.approx(optimum.tf, abs=2e-6)
+    assert twice.iterations > once.iterations
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2"])
+def test_cost_test_passes_must_be_a_positive_integer(bad):
+    with pytest.raises(sr.OptionsError, match="cost_test_passes"):
+        sr.Options(cost_test_passes=bad)
+
+
 # --- keep-out circle: a nonconvex path constraint active on an arc -----------------------------
 A_END, R_OBST, C_OFF = 2.0, 1.0, 0.2  # from (-A, 0) to (A, 0) around a circle at (0, -C)
 
