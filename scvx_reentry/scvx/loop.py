@@ -448,7 +448,8 @@ class _Loop:
                 self.history.append(rec)
                 self._say(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the
-                # model's own minimum) with a tiny predicted decrease
+                # model's own minimum) with a tiny predicted decrease, on
+                # cost_test_passes iterations in a row
                 inside = fraction < 0.99
                 cost_small = (step_length == 1.0 and inside
                               and -round_off(J_ref) <= J_ref - L
