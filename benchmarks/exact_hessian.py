@@ -91,9 +91,9 @@ def check(lp, ref, lam) -> list[str]:
     X, U, tf = ref.X, ref.U, float(ref.tf)
     H = exact_blocks(lp, X, U, tf, lam)
     g0 = lagrangian_gradient(lp, X, U, tf, lam)
-    w = np.linalg.eigvalsh(0.5 * (H + np.swapaxes(H, 1, 2)))
-    indefinite = int(np.sum(w[:, 0] < -1e-8 * np.abs(w).max(axis=1)))
     Hs = 0.5 * (H + np.swapaxes(H, 1, 2))
+    w = np.linalg.eigvalsh(Hs)
+    indefinite = int(np.sum(w[:, 0] < -1e-8 * np.abs(w).max(axis=1)))
     wu = np.linalg.eigvalsh(Hs[:, n:, n:])  # the controls' and t_f's part of each block
     out = [f"  N = {lp.grid.N}: {indefinite} of {H.shape[0]} blocks indefinite; eigenvalues "
            f"from {w.min():.3g} to {w.max():.3g}; |H - H'| / |H| = "
