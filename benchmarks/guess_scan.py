@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     tau = Grid.clustered(args.nodes, GRID_CLUSTERING).tau
     cases = [c for c in CASES if c.name in args.cases]
     print(f"N = {args.nodes}; per case: iterations (objective, rad); 'guess' is the final "
-          "latitude of the guess (rad) for the wing-body / waverider")
+          "latitude of the guess (rad) for each vehicle")
     totals = []
     for a in args.alpha:
         for s in args.sigma:
@@ -59,7 +59,7 @@ def main(argv=None) -> int:
                 mark = "" if sol.status.name == "CONVERGED" else f" {sol.status.name}"
                 row.append(f"{case.name} {sol.iterations} ({sol.objective:.5f}){mark}")
             totals.append(total)
-            guesses = " / ".join(f"{v:.3f}" for v in phi.values())
+            guesses = " / ".join(f"{k} {v:.3f}" for k, v in phi.items())
             print(f"alpha {a:5.1f} sigma {s:6.1f}: guess {guesses}; {total:4d} iterations: "
                   f"{', '.join(row)}  [{time.perf_counter() - t0:.0f} s]", flush=True)
     print(f"sums of iterations: min {min(totals)}, median {int(np.median(totals))}, "
