@@ -62,8 +62,9 @@ class FunctionEvaluator:
             from . import compiled
 
             fun, constants, jac = self.spec.dynamics_kernel
-            loop = (compiled.rk4_propagator(fun, jac) if attr == "_propagator"
-                    else compiled.rk4_sensitivities(fun, jac))
+            dims = dict(n=self.n, m=self.m)
+            loop = (compiled.rk4_propagator(fun, jac, **dims) if attr == "_propagator"
+                    else compiled.rk4_sensitivities(fun, jac, **dims))
             if loop is None:  # numba not installed
                 self._use_kernel = False
                 return None

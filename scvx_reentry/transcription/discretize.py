@@ -100,6 +100,10 @@ class Propagation:
         the Jacobians.
     X, U, tf
         The reference it was computed from (``discretize`` reuses it only for the same one).
+    f_stage : (S, 4, K, n) or None
+        ``f(x, u)`` at those stage points (physical units per second), kept by the compiled
+        propagation so that its discretization does not evaluate them again; None in numpy,
+        whose discretization has them from the complex steps of the Jacobians.
     """
 
     x_prop: np.ndarray
@@ -107,6 +111,7 @@ class Propagation:
     X: np.ndarray
     U: np.ndarray
     tf: float
+    f_stage: np.ndarray | None = None
 
     def interior_states(self, interior) -> np.ndarray:
         """States at the start of the substeps ``interior``: (K, P, n)."""
@@ -146,9 +151,9 @@ def propagate_stages(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: n
     compiled = ev.kernel_propagator
     if compiled is not None:  # the same RK4 as below, compiled (transcription/compiled.py)
         prop, constants = compiled
-        x, xs = prop(np.ascontiguousarray(X, float), np.ascontiguousarray(U, float),
-                     np.ascontiguousarray(tau, float), float(tf), int(substeps), constants)
-        return Propagation(x_prop=x, x_stage=xs, X=X, U=U, tf=float(tf))
+        x, xs, fs = prop(np.ascontiguousarray(X, float), np.ascontiguousarray(U, float),
+                         np.ascontiguousarray(tau, float), float(tf), int(substeps), constants)
+        return Propagation(x_prop=x, x_stage=xs, X=X, U=U, tf=float(tf), f_stage=fs)
     K, n = X.shape[0] - 1, X.shape[1]
     h = (np.diff(tau) / substeps)[:, None]  # (K, 1) substep lengths
     half_h, sixth_h = 0.5 * h, h / 6.0
@@ -270,9 +275,12 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     if propagation is None or not propagation.matches(X, U, tf, S):
         propagation = propagate_stages(ev, tau, X, U, tf, S)
     compiled = ev.kernel_discretizer
+    if compiled is not None and propagation.f_stage is None:  # propagated in numpy
+        propagation = propagate_stages(ev, tau, X, U, tf, S)
     if compiled is not None:  # the same recurrences, compiled (transcription/compiled.py)
         sens, constants = compiled
-        Phi, G, Psi_int = sens(propagation.x_stage, np.ascontiguousarray(U, float),
+        Phi, G, Psi_int = sens(propagation.x_stage, propagation.f_stage,
+                               np.ascontiguousarray(U, float),
                                np.ascontiguousarray(tau, float), float(tf), S, constants,
                                np.array(sorted(set(interior)), dtype=np.int64))
     else:

@@ -133,6 +133,46 @@ def test_compiled_propagation_equals_numpy(substeps):
     assert a.x_stage.shape == b.x_stage.shape == (substeps, 4, N - 1, 6)
 
 
+def test_compiled_propagation_keeps_the_kernels_derivatives_at_its_stage_points():
+    # the compiled discretization reads them instead of calling the kernel again
+    veh = physics.vehicle("WB")
+    spec = reentry.reentry_model(veh).freeze()
+    X, U = _points(12, seed=2)
+    prop = propagate_stages(FunctionEvaluator(spec, {}), np.linspace(0.0, 1.0, 12), X, U,
+                            900.0, 3)
+    assert prop.f_stage.shape == prop.x_stage.shape == (3, 4, 11, 6)
+    fun, c, _ = spec.dynamics_kernel
+    out = np.empty(6)
+    for j, i, k in [(0, 0, 0), (1, 2, 5), (2, 3, 10)]:
+        fr = (j + (0.0, 0.5, 0.5, 1.0)[i]) / 3
+        fun(prop.x_stage[j, i, k], (1.0 - fr) * U[k] + fr * U[k + 1], np.asarray(c), out)
+        np.testing.assert_allclose(prop.f_stage[j, i, k], out, rtol=1e-14)
+    # a numpy propagation has none: the compiled discretization propagates again
+    slow = propagate_stages(FunctionEvaluator(spec, {}, compiled=False),
+                            np.linspace(0.0, 1.0, 12), X, U, 900.0, 3)
+    assert slow.f_stage is None
+    a = discretize(FunctionEvaluator(spec, {}), np.linspace(0.0, 1.0, 12), X, U, 900.0, 3,
+                   propagation=slow)
+    b = discretize(FunctionEvaluator(spec, {}), np.linspace(0.0, 1.0, 12), X, U, 900.0, 3)
+    assert np.array_equal(a.A, b.A) and np.array_equal(a.c, b.c)
+
+
+def test_compiled_loops_refuse_arrays_of_other_sizes():
+    from scvx_reentry.transcription import compiled
+
+    prop = compiled.rk4_propagator(physics.point_mass_3dof_point,
+                                   physics.point_mass_3dof_point_jacobian, n=6, m=2)
+    c = np.asarray(reentry.reentry_model(physics.vehicle("WB")).freeze().dynamics_kernel[1])
+    X, U = _points(5)
+    tau = np.linspace(0.0, 1.0, 5)
+    assert prop(X, U, tau, 100.0, 2, c)[0].shape == (4, 6)
+    with pytest.raises(ValueError, match="n = 6 states and m = 2 controls called with "
+                                         "arrays of 5 states and 2 controls"):
+        prop(np.ascontiguousarray(X[:, :5]), U, tau, 100.0, 2, c)
+    with pytest.raises(ValueError, match="arrays of 6 states and 1 controls"):
+        prop(X, np.ascontiguousarray(U[:, :1]), tau, 100.0, 2, c)
+
+
 def test_compiled_and_numpy_solves_agree():
     model = reentry.reentry_model(physics.vehicle("WB"), heat_rate_limit=1.5e6)
     guess = reentry.constant_control_guess(physics.vehicle("WB"))
@@ -208,14 +248,14 @@ def test_importable_kernels_are_compiled_in_a_generated_cached_module(tmp_path, 
     monkeypatch.setenv("SCVX_REENTRY_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(compiled, "_COMPILED", {})
     assert compiled.rk4_propagator(physics.point_mass_3dof_point,
-                                   physics.point_mass_3dof_point_jacobian) is not None
+                                   physics.point_mass_3dof_point_jacobian, n=6, m=2) is not None
     (module,) = tmp_path.glob("scvx_reentry_kernels_*.py")
     text = module.read_text()
     # a file of that name with other content is replaced, not imported
     module.write_text("raise RuntimeError('not the generated module')\n")
     monkeypatch.setattr(compiled, "_COMPILED", {})
     assert compiled.rk4_propagator(physics.point_mass_3dof_point,
-                                   physics.point_mass_3dof_point_jacobian) is not None
+                                   physics.point_mass_3dof_point_jacobian, n=6, m=2) is not None
     assert module.read_text() == text
     assert "from scvx_reentry.physics.eom import point_mass_3dof_point as _point_fun" in text
     assert "cache=True" in text and "def _sensitivities" in text
@@ -224,7 +264,7 @@ def test_importable_kernels_are_compiled_in_a_generated_cached_module(tmp_path, 
         out[0] = -x[0]
 
     monkeypatch.setattr(compiled, "_COMPILED", {})
-    assert compiled.rk4_propagator(local) is not None
+    assert compiled.rk4_propagator(local, n=1, m=1) is not None
     assert len(list(tmp_path.glob("scvx_reentry_kernels_*.py"))) == 1
 
 
