@@ -3,6 +3,8 @@ are not finite. Reported by constraint name, node and time, in physical units.""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..model.spec import ProblemSpec
@@ -105,6 +107,21 @@ def _nonfinite_derivative(spec: ProblemSpec, grid: Grid, ref: Reference, ev) -> 
             f"(tau={grid.tau[k]:.4g}) is not finite")
 
 
+def _all_finite(ref: Reference, lin: Linearization) -> bool:
+    """Quick test that every array :func:`nonfinite_location` checks is finite: the sum of an
+    array with a NaN or an infinity is not finite. (A sum of finite values can overflow;
+    then the full check runs and finds nothing.)"""
+    arrays = [ref.X, ref.U, lin.disc.x_prop, lin.g]
+    if lin.disc.A is not None:
+        arrays += [lin.disc.A, lin.disc.Bm, lin.disc.Bp]
+    if lin.G is not None:
+        arrays.append(lin.G)
+    if lin.cost_grad_z is not None:
+        arrays.append(lin.cost_grad_z)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return math.isfinite(lin.cost) and all(math.isfinite(float(a.sum())) for a in arrays)
+
+
 def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linearization,
                        ev=None) -> str:
     """Text naming the first non-finite quantity of a linearization, or '' if all finite.
@@ -113,6 +130,8 @@ def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linea
     a non-finite propagation is traced to the state whose derivative is not finite at a
     node (a NaN in one derivative spreads to every state within one RK4 step).
     """
+    if _all_finite(ref, lin):
+        return ""
     if ev is not None and not np.all(np.isfinite(lin.disc.x_prop)):
         named = _nonfinite_derivative(spec, grid, ref, ev)
         if named:

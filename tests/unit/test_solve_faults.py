@@ -250,3 +250,40 @@ def test_unexpected_solver_exception_ends_in_a_status(monkeypatch):
     monkeypatch.setattr(Subproblem, "solve", solve)
     sol = sr.solve(brachistochrone(), nodes=NODES)
     assert sol.status is sr.Status.SUBPROBLEM_FAILED
+
+
+# --- (d) the non-finite check itself ---------------------------------------------------------
+def test_nonfinite_location_names_each_array_and_passes_huge_finite_values():
+    from dataclasses import replace
+
+    from scvx_reentry.model.guess import guess_on_grid
+    from scvx_reentry.scvx.diagnostics import nonfinite_location
+    from scvx_reentry.transcription import FunctionEvaluator, Grid
+    from scvx_reentry.transcription.linearize import Reference, linearize
+
+    spec = brachistochrone().freeze()
+    grid = Grid.from_nodes(NODES)
+    ref = Reference(*guess_on_grid(spec, grid.tau, None))
+    lin = linearize(spec, FunctionEvaluator(spec, spec.merged_parameters(None)), grid, ref, 4)
+    assert nonfinite_location(spec, grid, ref, lin) == ""
+
+    def spoiled(array, value, index):
+        out = array.copy()
+        out[index] = value
+        return out
+
+    disc = lin.disc
+    cases = [
+        (replace(ref, X=spoiled(ref.X, np.nan, (3, 1))), lin, "state y at node/interval 3"),
+        (ref, replace(lin, disc=replace(disc, x_prop=spoiled(disc.x_prop, np.inf, (2, 0)))),
+         "propagated state x at node/interval 2"),
+        (ref, replace(lin, disc=replace(disc, A=spoiled(disc.A, np.nan, (4, 2, 0)))),
+         "state-transition matrix row of v at node/interval 4"),
+        (ref, replace(lin, cost_grad_z=spoiled(lin.cost_grad_z, -np.inf, (0, 0))),
+         "objective or its gradient"),
+    ]
+    for r, ln, text in cases:
+        assert nonfinite_location(spec, grid, r, ln).startswith(text)
+    # finite values whose sum overflows are finite: the full check runs and finds nothing
+    huge = replace(lin, disc=replace(disc, A=np.full_like(disc.A, 1e308)))
+    assert nonfinite_location(spec, grid, ref, huge) == ""
