@@ -6,7 +6,8 @@ brachistochrone of docs/quickstart.md, scvx_reentry at several grid sizes (itera
 rejected steps, median wall time of R solves, first-solve compile, the split of a solve
 into discretization / CVXPY / Clarabel / the rest, peak memory) and the same problems
 solved by CasADi + IPOPT (Hermite-Simpson collocation, tests/reference/nlp_reference.py and
-benchmarks/nlp_brachistochrone.py), then writes ``<out>/performance.md`` and the plots
+benchmarks/nlp_brachistochrone.py), at N = 100 also each seed case warm-started from its
+neighbouring case's solution (as in a heat-limit sweep) by both, then writes ``<out>/performance.md`` and the plots
 under ``<out>/figures/performance/``.
 
     python benchmarks/run.py                        # full: 5 seed cases + brachistochrone, N = 50..400, R = 5
@@ -111,6 +112,20 @@ def sibling_of(case, cases):
     return other[0] if other else case
 
 
+def neighbour_of(case, cases):
+    """The case a heat-limit sweep would have solved just before this one: the same vehicle
+    (and drag) at the nearest looser heat-rate limit (no limit is the loosest), or, for the
+    loosest case, at the nearest tighter one; cases without a solution (SKIP_BY_DEFAULT) are
+    never a start. None if the vehicle has no other case."""
+    limit = (lambda c: math.inf if c.heat_limit_MW is None else c.heat_limit_MW)
+    same = [c for c in cases.values() if c.vehicle == case.vehicle and c.drag == case.drag
+            and c is not case and c.name not in SKIP_BY_DEFAULT]
+    looser = [c for c in same if limit(c) > limit(case)]
+    if looser:
+        return min(looser, key=limit)
+    return max(same, key=limit) if same else None
+
+
 # ----------------------------------------------------------------------------------------
 # workers (each configuration in its own process)
 # ----------------------------------------------------------------------------------------
@@ -212,6 +227,20 @@ def _worker_scvx(job: dict) -> dict:
         runs.append(_run_record(sol, time.perf_counter() - t0))
     rss_peak = _maxrss_mb()
 
+    # at the goals' N, the same case warm-started from its neighbour's solution, as in a sweep
+    warm = None
+    if problem != BRACH and N == GOAL_N and neighbour_of(case, cases) is not None:
+        src = neighbour_of(case, cases)
+        start = study.solve_case(src, nodes=N)[0]
+        warm_runs = []
+        for _ in range(R):
+            t0 = time.perf_counter()
+            ws = study.solve_case(case, nodes=N, guess=start)[0]
+            warm_runs.append(dict(_run_record(ws, time.perf_counter() - t0),
+                                  crossrange_km=float(physics.crossrange(ws["phi"][-1]) / 1e3)))
+        warm = dict(source=src.name, source_status=start.status.name,
+                    source_iterations=int(start.iterations), runs=warm_runs)
+
     t0 = time.perf_counter()
     ver = sol.verify()
     t_verify = time.perf_counter() - t0
@@ -232,7 +261,7 @@ def _worker_scvx(job: dict) -> dict:
                                "gamma [deg]": None if te.get("gamma") is None else math.degrees(te["gamma"])})
     return dict(kind="scvx", problem=problem, N=N, repeats=R, grid=grid, primer=primer_rec, runs=runs,
                 rss_start_mb=rss_start, rss_import_mb=rss_import, rss_peak_mb=rss_peak,
-                check=check, **out_obj)
+                check=check, warm=warm, **out_obj)
 
 
 def _load_guess(job):
@@ -305,6 +334,24 @@ def _worker_peer(job: dict) -> dict:
                         wall_s=time.perf_counter() - t0, objective=float(res["Rcross_km"]),
                         stages=res["stages"])
     rss_peak = _maxrss_mb()
+    # at the goals' N, warm-started from its neighbour's solution, as the scvx worker does
+    # (the neighbour solved by the script's own path; then the same procedure as above)
+    warm = None
+    src = neighbour_of(seed_cases()[problem], seed_cases()) if problem != BRACH else None
+    if N == GOAL_N and src is not None:
+        start = nr.solve_case(src.vehicle, src.heat_limit_MW, src.drag, n_intervals=n_int,
+                              verify=False)
+        warm_runs = []
+        for _ in range(R if start["success"] else 0):
+            t0 = time.perf_counter()
+            w = run(samples=start["raw"])
+            warm_runs.append(dict(status=w["status"], success=bool(w["success"]),
+                                  iterations=int(w["iter"]),
+                                  iterations_total=int(sum(x["iter"] for x in w["stages"])),
+                                  stages=w["stages"], wall_s=time.perf_counter() - t0,
+                                  ipopt_s=float(sum(x["time_s"] for x in w["stages"])),
+                                  objective=float(w["Rcross_km"])))
+        warm = dict(source=src.name, source_status=start["status"], runs=warm_runs)
     check = {}
     if res["success"]:
         if problem == BRACH:
@@ -318,7 +365,7 @@ def _worker_peer(job: dict) -> dict:
                                                          "gamma [deg]": c["gamma_final_err_deg"]},
                          objective_reint=c["Rcross_km"])
     return dict(kind="peer", problem=problem, N=N, n_intervals=n_int, repeats=R, guess=guess_label,
-                casadi=casadi.__version__, runs=runs, fallback=fallback, check=check,
+                casadi=casadi.__version__, runs=runs, fallback=fallback, check=check, warm=warm,
                 rss_start_mb=rss_start, rss_import_mb=rss_import, rss_peak_mb=rss_peak)
 
 
@@ -559,9 +606,16 @@ def evaluate_goals(data: dict) -> list[dict]:
     for p, s, ss in at_goal_n():
         oks.append(ss["success"] and ss["iterations"] <= GOAL_ITERS)
         parts.append(f"{p}: **{ss['iterations']}** ({ss['grids_text'] or ss['iterations']}; {ss['status']})")
+    warm = [f"{p} {scvx_stats(s['warm'])['iterations']} (from {s['warm']['source']})"
+            for p, s, _ in at_goal_n() if s.get("warm")]
+    value = "; ".join(parts) or "needs N = 100"
+    if warm:
+        value += ("; not the goal's start, but as in a heat-limit sweep, from the solution of the "
+                  "neighbouring case (section *Warm start from a neighbouring case*): " + ", ".join(warm))
     goals.append(dict(goal=f"(5) seed cases converge in at most {GOAL_ITERS} SCvx iterations at N = {GOAL_N} "
-                           "(all iterations counted, those of the coarse grids of the grid continuation too)",
-                      value="; ".join(parts) or "needs N = 100", verdict=verdict(oks)))
+                           "(all iterations counted, those of the coarse grids of the grid continuation too; "
+                           "from the case's own initial guess)",
+                      value=value, verdict=verdict(oks)))
     return goals
 
 
@@ -768,6 +822,45 @@ def render(data: dict, out: Path) -> Path:
             L.append(f"![time per iteration by part]({figs['files']['breakdown'].relative_to(out).as_posix()})\n")
     else:
         L.append("No scvx configuration finished.\n")
+
+    warm = [r for r in scvx if r.get("warm")]
+    if warm:
+        L.append("### Warm start from a neighbouring case\n")
+        L.append(f"At N = {GOAL_N}, each seed case solved again from the solution of the case a heat-limit "
+                 "sweep would have solved just before it (`neighbour_of`: the same vehicle at the nearest "
+                 "looser limit; for the loosest case, the nearest tighter one), that solution computed in the "
+                 "same worker from its own guess, then R timed solves `study.solve_case(case, nodes=N, "
+                 "guess=neighbour_solution)` with the same default options (grid continuation included). "
+                 "The difference compares the crossrange with the one from the case's own guess above.\n")
+        L.append("The NLP peer does the same where it ran at this N: the neighbour solved by the "
+                 "script's own path (`nlp_reference.solve_case` from its `first_guess`), then R timed solves "
+                 "from that solution by the procedure of its cold start (the same mesh continuation).\n")
+        L.append("| problem | started from | status | iterations | per grid (grid continuation) | rejected | "
+                 "solve [s] (min–max) | crossrange [km] | from its own guess [km] | difference | "
+                 "peer: IPOPT iterations (all stages) | peer solve [s] | peer crossrange [km] | "
+                 "scvx / peer time |")
+        L.append("|---|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        peer_warm = {q["problem"]: q["warm"] for q in peer
+                     if q["N"] == GOAL_N and q.get("warm") and q["warm"]["runs"]}
+        for r in warm:
+            w = r["warm"]
+            ws = scvx_stats(w)
+            its = ws["iterations"] if len(ws["iter_set"]) == 1 else "/".join(map(str, ws["iter_set"]))
+            km = float(np.median([x["crossrange_km"] for x in w["runs"]]))
+            pw = peer_warm.get(r["problem"])
+            if pw is not None:
+                ps = peer_stats(pw)
+                peer_cols = (f"{ps['iterations']} ({ps['iterations_total']}); {ps['status']} | "
+                             f"{ps['median_s']:.2f} | {ps['objective']:.2f} | "
+                             f"{ws['median_s'] / ps['median_s']:.1f}x")
+            else:
+                peer_cols = "– | – | – | –"
+            L.append(f"| {r['problem']} | {w['source']} ({w['source_status']}, {w['source_iterations']} "
+                     f"iterations) | {ws['status']} | {its} | {ws['grids_text'] or '–'} | {ws['rejected']} | "
+                     f"{ws['median_s']:.2f} ({ws['min_s']:.2f}–{ws['max_s']:.2f}) | {km:.2f} | "
+                     f"{r['objective']:.2f} | {100 * (km - r['objective']) / abs(r['objective']):+.3f} % | "
+                     f"{peer_cols} |")
+        L.append("")
 
     L.append("## NLP peer (CasADi + IPOPT) and ratios\n")
     if not data.get("peer_available", True):

@@ -39,11 +39,15 @@ GRID_CLUSTERING = 0.5
 REPRODUCE_NODES = 200
 
 
-def solve_case(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS):
-    """Solve one case on ``nodes`` clustered nodes; returns ``(solution, vehicle)``."""
-    model, guess, veh = build(case)
+def solve_case(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS, guess=None):
+    """Solve one case on ``nodes`` clustered nodes; returns ``(solution, vehicle)``.
+
+    ``guess`` (e.g. the Solution of a neighbouring case) replaces the case's constant-control
+    initial guess."""
+    model, own_guess, veh = build(case)
     tau = Grid.clustered(nodes, GRID_CLUSTERING).tau
-    return solve(model, nodes=tau, guess=guess, options=options), veh
+    start = own_guess if guess is None else guess
+    return solve(model, nodes=tau, guess=start, options=options), veh
 
 
 def _source_hash() -> str:
