@@ -1,0 +1,42 @@
+"""benchmarks/run.py's choice of the neighbouring case a warm start comes from, and the
+study's solve_case handing a given start to the solver."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from problems.rizvi2012 import study
+from problems.rizvi2012.cases import CASES
+
+
+@pytest.fixture(scope="module")
+def run_module():
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
+    spec = importlib.util.spec_from_file_location("benchmark_run", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_neighbour_is_the_same_vehicle_at_the_nearest_looser_limit(run_module):
+    cases = {c.name: c for c in CASES}
+    got = {name: run_module.neighbour_of(c, cases).name for name, c in cases.items()}
+    # looser first (no limit is the loosest); the loosest case takes the nearest tighter
+    # one; WR_5, which has no solution, is never a start
+    assert got == {"WB_inf": "WB_1.5", "WB_1.5": "WB_inf", "WB_1": "WB_1.5",
+                   "WR_inf": "WR_7.5", "WR_7.5": "WR_inf", "WR_5": "WR_7.5"}
+    only = {"WB_1": cases["WB_1"]}
+    assert run_module.neighbour_of(cases["WB_1"], only) is None
+
+
+def test_solve_case_starts_from_a_given_guess(monkeypatch):
+    seen = []
+    monkeypatch.setattr(study, "solve", lambda model, nodes, guess, options: seen.append(guess))
+    case = next(c for c in CASES if c.name == "WB_1")
+    start = object()
+    study.solve_case(case, nodes=20, guess=start)
+    study.solve_case(case, nodes=20)
+    assert seen[0] is start and seen[1] is not start and seen[1] is not None
