@@ -31,6 +31,11 @@ from __future__ import annotations
 
 import numpy as np
 
+try:  # the gufunc behind np.linalg.cholesky (private; absent, the public function is used)
+    from numpy.linalg._umath_linalg import cholesky_lo as _CHOLESKY_LO
+except ImportError:  # pragma: no cover
+    _CHOLESKY_LO = None
+
 __all__ = ["BlockBFGS", "initial_block", "cost_gradient_blocks", "refined_blocks"]
 
 
@@ -114,12 +119,24 @@ class BlockBFGS:
     def cholesky(self) -> np.ndarray:
         """Lower Cholesky factors ``C (K, d, d)`` with ``B = C C'`` (blocks that lost
         definiteness to round-off are reset to ``B0``)."""
-        try:
-            return np.linalg.cholesky(self.B)
-        except np.linalg.LinAlgError:
-            for k in range(self.B.shape[0]):
-                try:
-                    np.linalg.cholesky(self.B[k])
-                except np.linalg.LinAlgError:
-                    self.B[k] = self.B0
-            return np.linalg.cholesky(self.B)
+        if _CHOLESKY_LO is None:  # numpy without the gufunc: find the failures one by one
+            try:
+                return np.linalg.cholesky(self.B)
+            except np.linalg.LinAlgError:
+                for k in range(self.B.shape[0]):
+                    try:
+                        np.linalg.cholesky(self.B[k])
+                    except np.linalg.LinAlgError:
+                        self.B[k] = self.B0
+                return np.linalg.cholesky(self.B)
+        # np.linalg.cholesky's own gufunc (the same LAPACK call per block, so the same
+        # factors) without its raise: a block that fails comes back filled with NaN. On
+        # WR inf about every second iteration has such a block, and finding it block by
+        # block cost 0.6 ms at N = 100 against 0.07 ms for the whole batch
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore", under="ignore"):
+            C = _CHOLESKY_LO(self.B, signature="d->d")
+        failed = np.isnan(C[:, 0, 0])
+        if failed.any():
+            self.B[failed] = self.B0
+            C[failed] = np.linalg.cholesky(self.B0)
+        return C

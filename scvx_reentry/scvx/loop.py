@@ -446,7 +446,8 @@ class _Loop:
                     step_length=step_length, f_type=f_type, solves=solves, t_active_set=t_kkt,
                     t_iteration=time.perf_counter() - t_it, nodes=self.grid.N)
                 self.history.append(rec)
-                self._say(format_row(rec))
+                if opts.verbose:  # formatted only when printed
+                    print(format_row(rec))
                 # small step: tiny, or strictly inside the trust region (so L is the
                 # model's own minimum) with a tiny predicted decrease, on
                 # cost_test_passes iterations in a row

@@ -318,11 +318,17 @@ def test_filter_refuses_points_that_an_entry_dominates():
     assert not flt.acceptable(0.04, -2.4)   # dominated by the second entry
 
 
-def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness():
+@pytest.mark.parametrize("gufunc", [True, False])
+def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness(gufunc, monkeypatch):
     """Blocks whose factorization fails (a zero or a round-off negative eigenvalue) go back
-    to B0, the others keep their values."""
+    to B0, the others keep their values; with numpy's gufunc (failures as NaN blocks, one
+    call) and without it (failures found block by block) the factors are the same, bit for
+    bit, and those of np.linalg.cholesky."""
+    from scvx_reentry.scvx import curvature
     from scvx_reentry.scvx.curvature import BlockBFGS
 
+    if not gufunc:
+        monkeypatch.setattr(curvature, "_CHOLESKY_LO", None)
     rng = np.random.default_rng(5)
     d, K = 5, 6
     A = rng.normal(size=(K, d, d))
@@ -336,6 +342,8 @@ def test_cholesky_resets_exactly_the_blocks_that_lost_definiteness():
     np.testing.assert_allclose(np.einsum("kij,klj->kil", C, C), bfgs.B, rtol=1e-12, atol=1e-12)
     for k in range(K):
         np.testing.assert_array_equal(bfgs.B[k], B0 if k in (1, 4) else B[k])
+    np.testing.assert_array_equal(C, np.linalg.cholesky(bfgs.B))
+    np.testing.assert_array_equal(bfgs.cholesky(), C)  # nothing left to reset
 
 
 @pytest.mark.parametrize("damping", [0.2, 0.3, 0.6])
