@@ -337,7 +337,8 @@ def _worker_peer(job: dict) -> dict:
     # at the goals' N, warm-started from its neighbour's solution, as the scvx worker does
     # (the neighbour solved by the script's own path; then the same procedure as above)
     warm = None
-    src = neighbour_of(seed_cases()[problem], seed_cases()) if problem != BRACH else None
+    cases = seed_cases()
+    src = neighbour_of(cases[problem], cases) if problem != BRACH else None
     if N == GOAL_N and src is not None:
         start = nr.solve_case(src.vehicle, src.heat_limit_MW, src.drag, n_intervals=n_int,
                               verify=False)
