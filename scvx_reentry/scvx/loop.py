@@ -554,7 +554,8 @@ class _Loop:
         """``Subproblem.solve``, with any exception of the convex solve mapped to FAILED
         (the loop retries with a smaller trust region)."""
         try:
-            return self.sub.solve(settings, correction=correction, hot_start=hot_start)
+            return self.sub.solve(settings, correction=correction, hot_start=hot_start,
+                                  eliminate=self.opts.qp_eliminate_squares)
         except KeyboardInterrupt:
             raise
         except Exception as exc:  # a crash of CVXPY or Clarabel is a failed subproblem

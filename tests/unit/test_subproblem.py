@@ -160,26 +160,31 @@ def test_model_residuals_are_the_subproblem_virtual_controls_and_buffers():
     np.testing.assert_allclose(np.sort(s), np.sort(buffers), atol=1e-9)
 
 
-@pytest.mark.parametrize("norm", ["inf", "2"])
-def test_a_solution_read_by_index_equals_cvxpys_inversion(norm):
+@pytest.mark.parametrize("norm, eliminate", [("inf", False), ("inf", True), ("2", True)])
+def test_a_solution_read_by_index_equals_cvxpys_inversion(norm, eliminate):
     """Subproblem._read takes the variables and the dynamics multipliers straight from the
     solver's x and z (index maps found once by inverting a probe); they equal CVXPY's own
-    chain.invert to the bit, with path-constraint buffers in play."""
+    chain.invert to the bit, with path-constraint buffers in play, also when the solvers
+    got the QP without CVXPY's sum-of-squares variables (convex/elimination.py: CVXPY
+    then inverts the solution expanded back)."""
     import cvxpy as cp
 
     spec = brachistochrone(path=True).freeze()
-    sol = sr.solve(spec, nodes=N, max_iterations=3, **OPTS)
+    opts = dict(OPTS, qp_eliminate_squares=eliminate)
+    sol = sr.solve(spec, nodes=N, max_iterations=3, **opts)
     assert sol.iterations == 3
     sub, cached = get_subproblem(spec, N, "inf", sr.Options().interior_points, False)
     assert cached
     if norm == "2":  # the ball trust region: SOC rows, read the same way
-        sol = sr.solve(spec, nodes=N, max_iterations=3, trust_region_norm="2", **OPTS)
+        sol = sr.solve(spec, nodes=N, max_iterations=3, trust_region_norm="2", **opts)
         sub, _ = get_subproblem(spec, N, "2", sr.Options().interior_points, False)
     last = sub._last
-    raw, chain, inv = last["raw"], last["chain"], last["inv"]
-    fast = sub._read(raw, chain, inv)
+    raw, chain, inv, elim = last["raw"], last["chain"], last["inv"], last["elim"]
+    # the ball's SOC rows: nothing is eliminated
+    assert (elim is not None) == (eliminate and norm == "inf")
+    fast = sub._read(raw, chain, inv, elim)
     assert fast is not None and sub._x_map
-    full = chain.invert(raw, inv)
+    full = chain.invert(raw if elim is None else elim.expand(raw, last["full"]), inv)
     assert fast[0] == full.status == cp.OPTIMAL
     X, U, tf, nu, s, s_int, lam = fast[2]
     pv = full.primal_vars
@@ -191,7 +196,7 @@ def test_a_solution_read_by_index_equals_cvxpys_inversion(norm):
     # a status it does not read goes through CVXPY
     from types import SimpleNamespace
     assert sub._read(SimpleNamespace(status="PrimalInfeasible", x=raw.x, z=raw.z),
-                     chain, inv) is None
+                     chain, inv, elim) is None
 
 
 def test_without_the_index_maps_cvxpy_inverts_every_solve_to_the_same_history():
