@@ -60,7 +60,7 @@ class QuadraticElimination:
         self.row_pos = np.full(n_rows, -1)
         self.row_pos[self.keep_rows] = np.arange(self.keep_rows.size)
         self.zero = zero - columns.size
-        self.key = _pattern(P, A)
+        self._pattern = [np.array(v) for v in (P.indptr, P.indices, A.indptr, A.indices)]
         n_keep = self.keep_cols.size
         self._p_at = _diagonal_positions(P, columns)  # P.data positions of p_j
         self._a_at = A.indptr[columns]  # A.data positions of a_j (their only entry)
@@ -150,8 +150,12 @@ class QuadraticElimination:
         return cls(P, A, dims.zero, cand, rows) if cand.size else None
 
     def matches(self, data) -> bool:
-        """Whether ``data`` has the patterns this elimination was found on."""
-        return _pattern(data["P"], data["A"]) == self.key
+        """Whether ``data`` has the patterns of ``P`` and ``A`` this elimination was found
+        on (its positions mean nothing in others)."""
+        P, A = data.get("P"), data["A"]
+        return (P is not None and A.shape == self.shape and P.shape[1] == self.shape[1]
+                and all(np.array_equal(a, b) for a, b in zip(
+                    (P.indptr, P.indices, A.indptr, A.indices), self._pattern)))
 
     def _values(self, data):
         P, A = data["P"], data["A"]
@@ -217,11 +221,6 @@ def _with_data(template, data: np.ndarray):
     out = copy.copy(template)
     out.data = data
     return out
-
-
-def _pattern(P, A) -> tuple:
-    return (A.shape, P.indptr.tobytes(), P.indices.tobytes(), A.indptr.tobytes(),
-            A.indices.tobytes())
 
 
 def _diagonal_positions(P, columns) -> np.ndarray:

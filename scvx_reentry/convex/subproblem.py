@@ -542,7 +542,7 @@ class Subproblem:
             if ok and xmap[-1][0] is not None:
                 ok = bool(np.all(elim.row_pos[xmap[-1][0]] >= 0))
             self._elim = elim if ok else False
-        if self._elim is False:
+        if self._elim is False or not self._elim.matches(data):
             return data, None
         return self._elim.reduce(data), self._elim
 

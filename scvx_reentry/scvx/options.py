@@ -151,9 +151,10 @@ class Options:
         adds for its sums of squares (the quasi-Newton model, the proximal term):
         ``t = H w - r`` is substituted into the objective (``convex/elimination.py``),
         so at N = 100 the KKT matrix has 10140 rows instead of 12318. The same QP, so
-        the same solution up to the solvers' tolerances (not to the bit). On 432
-        random-guess runs of the seed cases, 11 % less time per iteration
-        (docs/algorithm.md, section 6).
+        the same solution up to the solvers' tolerances (not to the bit). Off by default:
+        Clarabel is faster on the reduced QP, but the working-set method fails on it from
+        N = 200 on, where its folded-in quasi-Newton blocks make the KKT matrix badly
+        conditioned (docs/algorithm.md, section 6).
     backtracking : int
         When the (corrected) step fails the ratio test, try up to this many shorter steps
         ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized
@@ -281,7 +282,7 @@ class Options:
     theta_max: float = 0.1
     qp_hot_start: bool = True
     qp_working_set: bool = True
-    qp_eliminate_squares: bool = True
+    qp_eliminate_squares: bool = False
     backtracking: int = 2
     stall_iterations: int = 15
     stall_decrease: float = 0.02

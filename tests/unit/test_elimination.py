@@ -65,6 +65,7 @@ def test_the_reduction_follows_new_parameter_values_of_the_same_pattern():
     a, b = _qp(0), _qp(5)  # same structure, other numbers
     elim = QuadraticElimination.find(a)
     assert elim.matches(b)
+    assert not elim.matches(_qp(0, soc=True))  # another pattern: its positions mean nothing
     back = elim.expand(_solve(elim.reduce(b)), b)
     np.testing.assert_allclose(back.x, _solve(b).x, atol=1e-7)
 
