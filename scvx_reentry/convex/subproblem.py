@@ -314,11 +314,9 @@ class Subproblem:
         self._active_prev: ActiveSetQP | None = None  # the last one built
         self._c_map = None  # how c enters the constraint vector (found on first use)
         self._x_map = None  # where the variables we read sit in a solver solution (same)
-        self._shape: tuple[int, int] | None = None  # of the problem data (rows, columns)
-        # the elimination of CVXPY's sum-of-squares variables (None: not looked for yet;
-        # False: none, or it would remove a variable read) and _x_map in its reduction
+        # Clarabel's QP without CVXPY's sum-of-squares variables (None: not looked for
+        # yet; False: the data have none)
         self._elim: QuadraticElimination | None | bool = None
-        self._x_map_reduced = None
         # the problem data as a function of the Parameters (None: not built yet; False:
         # not usable, every solve goes through get_problem_data)
         self._map: ParameterMap | None | bool = None
@@ -352,9 +350,10 @@ class Subproblem:
         constraint vector moved by the change of ``c`` alone. With ``hot_start=True`` any
         QP is first solved by that method from the last solution's active set, on the new
         problem data. Clarabel solves the QP only when the method finds no KKT point.
-        ``SubproblemResult.method`` says which solved it. With ``eliminate=True`` both
-        solve the QP without CVXPY's auxiliary variables of the sum-of-squares terms
-        (:mod:`.elimination`); a correction solves the QP of the solve it corrects.
+        ``SubproblemResult.method`` says which solved it. With ``eliminate=True`` Clarabel
+        solves it without CVXPY's auxiliary variables of the sum-of-squares terms
+        (:mod:`.elimination`), and its solution is expanded back to the full QP's, on which
+        the working-set method goes on.
         """
         t0 = time.perf_counter()
         opts = {**CLARABEL_DEFAULTS, **settings}
@@ -366,31 +365,31 @@ class Subproblem:
                 t_as = time.perf_counter() - t_as
                 if raw is not None:
                     method, inv, chain = "active-set", self._last["inv"], self._last["chain"]
-                    data, qp, elim = self._last["full"], self._last["data"], self._last["elim"]
             elif hot_start and self._last is not None:
                 data, chain, inv = self._problem_data(opts)
-                qp, elim = self._solver_qp(data, chain, inv, eliminate)
                 t_as = time.perf_counter()
-                raw = self._hot_start(qp, elim)
+                raw = self._hot_start(data)
                 t_as = time.perf_counter() - t_as
                 if raw is not None:
                     method = "active-set"
-                    self._remember(qp, raw, chain, inv, data, elim)
+                    self._remember(data, raw, chain, inv)
             if raw is None:
                 if data is None:
                     data, chain, inv = self._problem_data(opts)
-                    qp, elim = self._solver_qp(data, chain, inv, eliminate)
                 # a new Clarabel solver every time: reusing the solver object and
                 # updating its data (CVXPY's warm_start=True) saves 10-20 ms per solve
                 # but made the answers depend on the problems solved before
+                elim = self._elimination(data) if eliminate else None
                 t_cl = time.perf_counter()
-                raw = chain.solver.solve_via_data(qp, False, False, opts)
+                if elim is None:
+                    raw = chain.solver.solve_via_data(data, False, False, opts)
+                else:
+                    raw = elim.expand(chain.solver.solve_via_data(elim.reduce(data), False,
+                                                                  False, opts), data)
                 t_cl = time.perf_counter() - t_cl
-                self._remember(qp, raw, chain, inv, data, elim)
+                self._remember(data, raw, chain, inv)
                 self._active = None
-            st, iters, values = (self._read(raw, chain, inv, elim)
-                                 or self._invert(raw if elim is None else elim.expand(raw, data),
-                                                 chain, inv))
+            st, iters, values = self._read(raw, chain, inv) or self._invert(raw, chain, inv)
         except cp.error.SolverError as exc:
             self._last = self._active = None
             return SubproblemResult(SubproblemStatus.FAILED, f"Clarabel solver error: {exc}",
@@ -444,7 +443,7 @@ class Subproblem:
     #: solver statuses whose solution is read directly (any other goes through CVXPY)
     _READ_STATUS = {"Solved": cp.OPTIMAL, "AlmostSolved": cp.OPTIMAL_INACCURATE}
 
-    def _read(self, raw, chain, inv, elim=None):
+    def _read(self, raw, chain, inv):
         """``(status, iterations, (X, U, tf, nu, s, s_int, lam))`` of a solved QP, read from
         the solver's ``x`` and ``z`` by the index map of :meth:`_x_to_vars`, or None (other
         statuses, or no such map): what ``chain.invert`` would give, to the bit, without its
@@ -456,8 +455,6 @@ class Subproblem:
         xmap = self._x_to_vars(chain, inv)
         if xmap is None:
             return None
-        if elim is not None:  # the same entries in the reduced problem
-            xmap = self._reduced_maps(elim, xmap)
         x, z = np.asarray(raw.x, float), np.asarray(raw.z, float)
         out = [x[idx] for idx in xmap[:-1]]
         idx, sign = xmap[-1]
@@ -495,7 +492,7 @@ class Subproblem:
 
     def _probe_positions(self, chain, inv):
         """The maps of :meth:`_x_to_vars`, or None."""
-        rows, cols = self._shape  # the problem data's (the same for every solve)
+        rows, cols = self._last["data"]["A"].shape  # the solved QP's (same pattern)
         probe = SimpleNamespace(status="Solved", x=np.arange(1.0, cols + 1.0),
                                 z=np.arange(1.0, rows + 1.0), s=np.zeros(rows),
                                 obj_val=0.0, solve_time=0.0, iterations=0)
@@ -518,41 +515,18 @@ class Subproblem:
         found = (None, 1.0) if lam is None else _positions(lam)
         return None if found is None else maps + [found]
 
-    def _remember(self, qp, raw, chain, inv, data, elim) -> None:
-        """Keep a solved QP ``qp`` (the problem data ``data`` itself, or its reduction by
-        ``elim``) as the start of the next working-set attempt."""
-        # CVXPY refills the arrays of data in place on its next call: copy b
-        self._last = dict(data=qp, raw=raw, chain=chain, inv=inv, full=data, elim=elim,
-                          b=np.array(qp["b"], float), b_full=np.array(data["b"], float),
-                          c=np.array(self.P["c"].value, float))
-
-    def _solver_qp(self, data, chain, inv, eliminate: bool):
-        """``(qp, elim)``: the QP the solvers get for the problem data ``data``, reduced
-        by the :class:`.QuadraticElimination` ``elim`` when ``eliminate`` and the
-        variables read (and the dynamics' multipliers) all stay in it, else ``(data,
-        None)``. The elimination is found once per compiled problem, before its first
-        solve, so a solve's answers never depend on the solves before it."""
-        self._shape = data["A"].shape
-        if not eliminate:
-            return data, None
+    def _elimination(self, data) -> QuadraticElimination | None:
+        """The elimination of ``data``'s sum-of-squares variables (found once per compiled
+        problem), or None (none, or data of another pattern)."""
         if self._elim is None:
-            elim = QuadraticElimination.find(data)
-            xmap = self._x_to_vars(chain, inv) if elim is not None else None
-            ok = xmap is not None and all(np.all(elim.col_pos[idx] >= 0) for idx in xmap[:-1])
-            if ok and xmap[-1][0] is not None:
-                ok = bool(np.all(elim.row_pos[xmap[-1][0]] >= 0))
-            self._elim = elim if ok else False
-        if self._elim is False or not self._elim.matches(data):
-            return data, None
-        return self._elim.reduce(data), self._elim
+            self._elim = QuadraticElimination.find(data) or False
+        return self._elim if self._elim and self._elim.matches(data) else None
 
-    def _reduced_maps(self, elim, xmap):
-        """:meth:`_x_to_vars`'s maps into the problem reduced by ``elim``."""
-        if self._x_map_reduced is None:
-            idx, sign = xmap[-1]
-            self._x_map_reduced = ([elim.col_pos[i] for i in xmap[:-1]]
-                                   + [(None if idx is None else elim.row_pos[idx], sign)])
-        return self._x_map_reduced
+    def _remember(self, data, raw, chain, inv) -> None:
+        """Keep a solved QP as the start of the next working-set attempt."""
+        # CVXPY refills the arrays of data in place on its next call: copy b
+        self._last = dict(data=data, raw=raw, chain=chain, inv=inv,
+                          b=np.array(data["b"], float), c=np.array(self.P["c"].value, float))
 
     def _c_to_b(self):
         """``(rows, signs)``: the constraint-vector entry ``b[rows[i]]`` moves by
@@ -560,7 +534,7 @@ class Subproblem:
         None if ``c`` does not enter ``b`` that way."""
         if self._c_map is None:
             c_now = np.array(self.P["c"].value, float)
-            c0, b0 = self._last["c"], self._last["b_full"]  # the last solve's c and b
+            c0, b0 = self._last["c"], self._last["b"]  # the last solve's c and b
             probe = np.arange(1.0, c0.size + 1.0).reshape(c0.shape)
             self.P["c"].value = c0 + probe
             try:
@@ -600,15 +574,12 @@ class Subproblem:
             self._active_prev = act  # its ordering serves the next QPs
         return act
 
-    def _hot_start(self, data, elim=None):
-        """The QP ``data`` (reduced by ``elim``, or not) solved by the working-set method
-        from the active set of the last solution, or None (then ``self._active`` is
-        cleared). On success the solver becomes ``self._active``, its working set the new
-        solution's active set."""
+    def _hot_start(self, data):
+        """The QP of ``data`` solved by the working-set method from the active set of the
+        last solution, or None (then ``self._active`` is cleared). On success the solver
+        becomes ``self._active``, its working set the new solution's active set."""
         raw_prev = self._last["raw"]
         self._active = None
-        if self._last["elim"] is not elim:  # another QP's coordinates
-            return None
         dims = self._start_dims(data, raw_prev)
         if dims is None:
             return None
@@ -637,10 +608,6 @@ class Subproblem:
         if self._active is False:
             return None
         rows, signs = cmap
-        if last["elim"] is not None:  # c's rows in the reduced problem (all kept)
-            rows = last["elim"].row_pos[rows]
-            if np.any(rows < 0):
-                return None
         b = last["b"].copy()
         dc = (np.asarray(self.P["c"].value, float) - last["c"]).ravel()
         b[rows] += signs * dc

@@ -147,14 +147,13 @@ class Options:
         conditions, as Clarabel's does. False: Clarabel solves every QP (what
         benchmarks/bench_engine.py compares the engine's overhead with).
     qp_eliminate_squares : bool
-        Give Clarabel and the working-set method each QP without the variables CVXPY
-        adds for its sums of squares (the quasi-Newton model, the proximal term):
-        ``t = H w - r`` is substituted into the objective (``convex/elimination.py``),
-        so at N = 100 the KKT matrix has 10140 rows instead of 12318. The same QP, so
-        the same solution up to the solvers' tolerances (not to the bit). Off by default:
-        Clarabel is faster on the reduced QP, but the working-set method fails on it from
-        N = 200 on, where its folded-in quasi-Newton blocks make the KKT matrix badly
-        conditioned (docs/algorithm.md, section 6).
+        Give Clarabel each QP without the variables CVXPY adds for its sums of squares
+        (the quasi-Newton model, the proximal term): ``t = H w - r`` is substituted into
+        the objective (``convex/elimination.py``), so at N = 100 its KKT matrix has 10140
+        rows instead of 12318, and its solution is expanded back for the working-set
+        method, which keeps the full QP (on the reduced one it failed from N = 200 on).
+        The same QP, so the same solution up to the solvers' tolerances, not to the bit
+        (docs/algorithm.md, section 6). Off by default until measured on every benchmark.
     backtracking : int
         When the (corrected) step fails the ratio test, try up to this many shorter steps
         ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized

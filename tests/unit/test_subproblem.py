@@ -160,13 +160,12 @@ def test_model_residuals_are_the_subproblem_virtual_controls_and_buffers():
     np.testing.assert_allclose(np.sort(s), np.sort(buffers), atol=1e-9)
 
 
-@pytest.mark.parametrize("norm, eliminate", [("inf", False), ("inf", True), ("2", True)])
+@pytest.mark.parametrize("norm, eliminate", [("inf", False), ("inf", True), ("2", False)])
 def test_a_solution_read_by_index_equals_cvxpys_inversion(norm, eliminate):
     """Subproblem._read takes the variables and the dynamics multipliers straight from the
     solver's x and z (index maps found once by inverting a probe); they equal CVXPY's own
-    chain.invert to the bit, with path-constraint buffers in play, also when the solvers
-    got the QP without CVXPY's sum-of-squares variables (convex/elimination.py: CVXPY
-    then inverts the solution expanded back)."""
+    chain.invert to the bit, with path-constraint buffers in play, also for a solution of
+    Clarabel's reduced QP (convex/elimination.py) expanded back."""
     import cvxpy as cp
 
     spec = brachistochrone(path=True).freeze()
@@ -175,16 +174,16 @@ def test_a_solution_read_by_index_equals_cvxpys_inversion(norm, eliminate):
     assert sol.iterations == 3
     sub, cached = get_subproblem(spec, N, "inf", sr.Options().interior_points, False)
     assert cached
+    if eliminate:
+        assert sub._elim and sub._elim.columns.size > 0
     if norm == "2":  # the ball trust region: SOC rows, read the same way
         sol = sr.solve(spec, nodes=N, max_iterations=3, trust_region_norm="2", **opts)
         sub, _ = get_subproblem(spec, N, "2", sr.Options().interior_points, False)
     last = sub._last
-    raw, chain, inv, elim = last["raw"], last["chain"], last["inv"], last["elim"]
-    # the ball's SOC rows: nothing is eliminated
-    assert (elim is not None) == (eliminate and norm == "inf")
-    fast = sub._read(raw, chain, inv, elim)
+    raw, chain, inv = last["raw"], last["chain"], last["inv"]
+    fast = sub._read(raw, chain, inv)
     assert fast is not None and sub._x_map
-    full = chain.invert(raw if elim is None else elim.expand(raw, last["full"]), inv)
+    full = chain.invert(raw, inv)
     assert fast[0] == full.status == cp.OPTIMAL
     X, U, tf, nu, s, s_int, lam = fast[2]
     pv = full.primal_vars
@@ -196,7 +195,7 @@ def test_a_solution_read_by_index_equals_cvxpys_inversion(norm, eliminate):
     # a status it does not read goes through CVXPY
     from types import SimpleNamespace
     assert sub._read(SimpleNamespace(status="PrimalInfeasible", x=raw.x, z=raw.z),
-                     chain, inv, elim) is None
+                     chain, inv) is None
 
 
 def test_without_the_index_maps_cvxpy_inverts_every_solve_to_the_same_history():
