@@ -14,8 +14,10 @@ same QP in ``w`` alone,
 without the column and the row, whose values follow from the reduced solution:
 ``t_j`` as above and the row's multiplier ``z_i = -(p_j t_j + q_j) / a_j`` (the
 stationarity of ``t_j``: ``p_j t_j + q_j + a_j z_i = 0``, Clarabel's convention
-``P x + q + A'z = 0``). Clarabel and the working-set method then factorize a KKT matrix
-18 % smaller (12318 -> 10140 at N = 100).
+``P x + q + A'z = 0``). Clarabel then factorizes a KKT matrix 18 % smaller (12318 ->
+10140 at N = 100). The working-set method of :mod:`.active_set` keeps the full QP: in the
+reduced one ``P`` holds the quasi-Newton blocks ``B_k = C_k C_k'`` themselves, and its
+regularized LDL' gave inaccurate KKT points from N = 200 on (docs/algorithm.md, section 6).
 
 The patterns of ``P`` and ``A`` are those of one compiled problem, the same for every
 value of its Parameters, so :meth:`QuadraticElimination.find` runs once per pattern and

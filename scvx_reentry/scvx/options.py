@@ -153,7 +153,8 @@ class Options:
         rows instead of 12318, and its solution is expanded back for the working-set
         method, which keeps the full QP (on the reduced one it failed from N = 200 on).
         The same QP, so the same solution up to the solvers' tolerances, not to the bit
-        (docs/algorithm.md, section 6). Off by default until measured on every benchmark.
+        (docs/algorithm.md, section 6). Off by default: on 432 random-guess runs it saved
+        4 % of the time, and two of them ended INFEASIBLE by the stall test.
     backtracking : int
         When the (corrected) step fails the ratio test, try up to this many shorter steps
         ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized
