@@ -179,10 +179,7 @@ def test_compiled_and_numpy_solves_agree():
     fast = sr.solve(model, nodes=40, guess=guess)
     slow = sr.solve(model, nodes=40, guess=guess, options=sr.Options(compiled_dynamics=False))
     assert fast.status is slow.status is sr.Status.CONVERGED
-    # their rounding differs, so their paths do, and each stops once the model predicts
-    # less than tol_cost = 1e-6 of the scaled cost (about 1 here): they agree to that
-    # order (measured: 4e-7 relative with the full QPs, 1.9e-6 with the reduced ones)
-    assert abs(fast.objective - slow.objective) <= 5e-6 * abs(slow.objective)
+    assert abs(fast.objective - slow.objective) <= 1e-6 * abs(slow.objective)
 
 
 def test_kernel_numba_cannot_compile_is_named():
