@@ -309,20 +309,23 @@ def _worker_peer(job: dict) -> dict:
             return nr.solve_case(veh, lim, drag, n_intervals=n_int, guess=samples, mesh=mesh, verify=False)
     rss_import = _maxrss_mb()
 
-    runs, res, fallback = [], None, None
-    for _ in range(R):
-        t0 = time.perf_counter()
-        res = run()
-        wall = time.perf_counter() - t0
+    def record(res, wall):
+        """One timed peer solve as the page reads it."""
         if problem == BRACH:
             ipopt_s, obj = res["ipopt_s"], res["T_s"]
             stages = [dict(N=n_int, status=res["status"], iter=int(res["iter"]), time_s=round(res["ipopt_s"], 2))]
         else:
             ipopt_s, obj = float(sum(s["time_s"] for s in res["stages"])), res["Rcross_km"]
             stages = res["stages"]
-        runs.append(dict(status=res["status"], success=bool(res["success"]), iterations=int(res["iter"]),
-                         iterations_total=int(sum(s["iter"] for s in stages)), stages=stages,
-                         wall_s=wall, ipopt_s=float(ipopt_s), objective=float(obj), T_s=float(res["T_s"])))
+        return dict(status=res["status"], success=bool(res["success"]), iterations=int(res["iter"]),
+                    iterations_total=int(sum(s["iter"] for s in stages)), stages=stages,
+                    wall_s=wall, ipopt_s=float(ipopt_s), objective=float(obj), T_s=float(res["T_s"]))
+
+    runs, res, fallback = [], None, None
+    for _ in range(R):
+        t0 = time.perf_counter()
+        res = run()
+        runs.append(record(res, time.perf_counter() - t0))
         if not res["success"]:
             break
     if not res["success"] and problem != BRACH:
@@ -346,12 +349,7 @@ def _worker_peer(job: dict) -> dict:
         for _ in range(R if start["success"] else 0):
             t0 = time.perf_counter()
             w = run(samples=start["raw"])
-            warm_runs.append(dict(status=w["status"], success=bool(w["success"]),
-                                  iterations=int(w["iter"]),
-                                  iterations_total=int(sum(x["iter"] for x in w["stages"])),
-                                  stages=w["stages"], wall_s=time.perf_counter() - t0,
-                                  ipopt_s=float(sum(x["time_s"] for x in w["stages"])),
-                                  objective=float(w["Rcross_km"])))
+            warm_runs.append(record(w, time.perf_counter() - t0))
         warm = dict(source=src.name, source_status=start["status"], runs=warm_runs)
     check = {}
     if res["success"]:

@@ -71,8 +71,7 @@ class QuadraticElimination:
         a_row = A.indices
         kept = (self.col_pos[a_col] >= 0) & (self.row_pos[a_row] >= 0)
         self._A_keep = np.flatnonzero(kept)
-        self._A_indices = self.row_pos[a_row[kept]]
-        self._A_indptr = np.concatenate(
+        A_indptr = np.concatenate(
             [[0], np.cumsum(np.bincount(self.col_pos[a_col[kept]], minlength=n_keep))])
         # the eliminated rows' coefficients A_i,w on kept columns
         which = np.full(n_rows, -1)
@@ -113,14 +112,13 @@ class QuadraticElimination:
             c_parts.append(cols[:, ju].ravel())
         r_all, c_all = np.concatenate(r_parts), np.concatenate(c_parts)
         keys, self._P_target = np.unique(c_all * n_keep + r_all, return_inverse=True)
-        self._P_indices = keys % n_keep
-        self._P_indptr = np.concatenate(
-            [[0], np.cumsum(np.bincount(keys // n_keep, minlength=n_keep))])
+        P_indptr = np.concatenate([[0], np.cumsum(np.bincount(keys // n_keep,
+                                                               minlength=n_keep))])
         # matrices of the reduced patterns, copied with new values by reduce()
         self._P_template = sp.csc_matrix(
-            (np.zeros(keys.size), self._P_indices, self._P_indptr), shape=(n_keep, n_keep))
+            (np.zeros(keys.size), keys % n_keep, P_indptr), shape=(n_keep, n_keep))
         self._A_template = sp.csc_matrix(
-            (np.zeros(self._A_keep.size), self._A_indices, self._A_indptr),
+            (np.zeros(self._A_keep.size), self.row_pos[a_row[kept]], A_indptr),
             shape=(self.keep_rows.size, n_keep))
 
     @classmethod
@@ -170,18 +168,17 @@ class QuadraticElimination:
         with fewer zero rows."""
         Pd, Ad, q, b, p, a = self._values(data)
         w = Ad[self._w_at]
+        coef = p / a ** 2  # of A_i,w' A_i,w
         lin = p * b[self.rows] / a ** 2 + q[self.columns] / a  # of -A_i,w'
-        n_keep = self.keep_cols.size
         q_red = q[self.keep_cols] - np.bincount(self._w_col, weights=w * lin[self._w_elim],
-                                                minlength=n_keep)
-        coef = p / a ** 2
+                                                minlength=self.keep_cols.size)
         parts = [Pd[self._P_keep_at]]
         for at, members, iu, ju in self._buckets:
             W = Ad[at]  # (G, R, L)
             M = np.swapaxes(W * coef[members][:, :, None], 1, 2) @ W  # W' diag(coef) W
             parts.append(M[:, iu, ju].ravel())
         P_data = np.bincount(self._P_target, weights=np.concatenate(parts),
-                             minlength=self._P_indices.size)
+                             minlength=self._P_template.nnz)
         dims = copy.copy(data["dims"])
         dims.zero = self.zero
         return {"P": _with_data(self._P_template, P_data), "c": q_red,

@@ -272,10 +272,11 @@ def discretize(ev: FunctionEvaluator, tau: np.ndarray, X: np.ndarray, U: np.ndar
     m = U.shape[1]
     S = substeps
     U0, U1 = U[:-1], U[1:]
-    if propagation is None or not propagation.matches(X, U, tf, S):
-        propagation = propagate_stages(ev, tau, X, U, tf, S)
     compiled = ev.kernel_discretizer
-    if compiled is not None and propagation.f_stage is None:  # propagated in numpy
+    # a propagation is reused for the same reference only, and by the compiled loops only
+    # with its stage derivatives (a numpy propagation has none)
+    if (propagation is None or not propagation.matches(X, U, tf, S)
+            or (compiled is not None and propagation.f_stage is None)):
         propagation = propagate_stages(ev, tau, X, U, tf, S)
     if compiled is not None:  # the same recurrences, compiled (transcription/compiled.py)
         sens, constants = compiled
