@@ -129,7 +129,9 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     the next grid starts from ``guess`` again, with none of them), the coarse grids
     with ``Options.coarse_grid()`` (``tol_cost_coarse``, ``coarse_substeps``,
     ``coarse_path_points``; a coarse grid with fewer path points that ends INFEASIBLE by
-    the stall test or a collapsed trust region is solved again with all of them), and return
+    the stall test or a collapsed trust region is solved again with all of them, and a
+    converged coarse grid whose solution has defects above ``COARSE_DEFECT_MAX`` with the
+    last grid's ``substeps`` is solved again with those substeps), and return
     the last grid's solution with the whole history (iterations numbered across the grids,
     each record carrying its grid size ``nodes``), the times summed over the grids and
     ``timing['grids']``, one summary per grid."""
@@ -153,7 +155,24 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
             stages.append(dict(nodes=grid.N, status=sol.status.name,
                                iterations=sol.iterations, objective=sol.objective,
                                total_s=sol.timing["total_s"],
-                               path_points=stage_opts.interior_points))
+                               path_points=stage_opts.interior_points,
+                               substeps=stage_opts.substeps))
+            # a converged coarse grid with fewer substeps than the last grid's is
+            # checked with the last grid's: from a poor guess it can converge to a
+            # trajectory that exists only through the RK4 error of its few substeps (a
+            # maneuver inside its last interval, scaled defects near 1 with 8 substeps),
+            # from which the finer grid cannot recover; it is solved again, from the
+            # same start, with all substeps
+            defect = (loop.max_defect(opts.substeps)
+                      if not last and sol.status is Status.CONVERGED
+                      and stage_opts.substeps < opts.substeps else 0.0)
+            if defect > COARSE_DEFECT_MAX:
+                if opts.verbose:
+                    print(f"grid continuation: N = {grid.N} again with {opts.substeps} "
+                          f"substeps: its solution's defects with them reach {defect:.2g} "
+                          f"(scaled)")
+                stage_opts = stage_opts.replace(substeps=opts.substeps)
+                continue
             # a coarse grid that imposed fewer path points than its substeps allow
             # (Options.coarse_path_points) and ended INFEASIBLE other than at a
             # stationary point is solved again with all of them, from the same start:
@@ -218,6 +237,9 @@ def _buffers(res) -> np.ndarray:
     return np.concatenate([res.s.ravel(), res.s_int.ravel()])
 
 
+# largest scaled defect of a converged coarse grid's solution with the last grid's
+# substeps (seed cases: at most 3.3e-4; the spurious coarse solutions: 0.86 and 3.0)
+COARSE_DEFECT_MAX = 1e-2
 PINNED_ITERATIONS = 5  # accepted steps at radius_min before a trust-region reset
 
 
@@ -266,6 +288,12 @@ class _Loop:
     def _linearize(self, ref: Reference, evaluated: Linearization | None = None) -> Linearization:
         return linearize(self.spec, self.ev, self.grid, ref, self.opts.substeps, self.interior,
                          evaluated)
+
+    def max_defect(self, substeps: int) -> float:
+        """Largest scaled defect of the current reference propagated with ``substeps``
+        RK4 steps per interval."""
+        lin = evaluate(self.spec, self.ev, self.grid, self.ref, substeps, [])
+        return float(np.max(np.abs(lin.disc.defect / self.sc.x_scale)))
 
     def _scaled(self, lin: Linearization) -> tuple[np.ndarray, np.ndarray]:
         """``scaled_dynamics`` of ``lin.disc``, kept for the last two linearizations (each

@@ -154,7 +154,7 @@ class Options:
         method, which keeps the full QP (on the reduced one it failed from N = 200 on).
         The same QP, so the same solution up to the solvers' tolerances, not to the bit
         (docs/algorithm.md, section 6). Off by default: on 432 random-guess runs it saved
-        4 % of the time, and two of them ended INFEASIBLE by the stall test.
+        no time (979 s against 957 s off; all CONVERGED in both).
     backtracking : int
         When the (corrected) step fails the ratio test, try up to this many shorter steps
         ``z_ref + a dz`` with ``a = 1/2, 1/4, ...`` along it (Armijo test, ratio above max(rho0, 1e-4), on the penalized
@@ -215,7 +215,10 @@ class Options:
         ``substeps`` on every grid of a grid continuation but the last (at most
         ``substeps``; the path points inside the intervals at most ``coarse_substeps - 1``);
         None: ``substeps`` on every grid. Only the last grid's integration is the answer;
-        a coarse grid's trajectory only starts the next one. With 4 instead of 8, the 24
+        a coarse grid's trajectory only starts the next one. A coarse grid that
+        converged is checked with ``substeps``: if its defects then exceed 1e-2
+        (scaled), a trajectory only the few substeps allow, it is solved again with
+        ``substeps`` from the same start. With 4 instead of 8, the 24
         seeded random guesses of ``problems.rizvi2012.robustness`` took 1715 iterations
         and 64 s instead of 1811 and 97 s (docs/algorithm.md, section 9, "Grid
         continuation").

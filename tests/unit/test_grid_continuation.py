@@ -249,3 +249,50 @@ def test_no_repeat_without_path_constraints(monkeypatch):
     seen = _force_coarse_verdict(monkeypatch, "stalled")
     sr.solve(brachistochrone(), nodes=101)
     assert [N for N, _ in seen] == [51, 101]
+
+
+def _record_grids(monkeypatch) -> list:
+    """Collect ``(N, substeps, t_f of the start)`` of every grid solved."""
+    run = _Loop.run
+    seen = []
+
+    def recording(self):
+        seen.append((self.grid.N, self.opts.substeps, float(self.ref.tf)))
+        return run(self)
+
+    monkeypatch.setattr(_Loop, "run", recording)
+    return seen
+
+
+def test_a_coarse_solution_is_checked_with_the_last_grids_substeps(monkeypatch):
+    """A converged coarse grid (coarse_substeps = 4) whose solution has large defects
+    with the last grid's 8 substeps is solved again with 8, from the same start, before
+    the finer grid starts from it. (The limit is forced to 0 here, so the check fires
+    on a sound coarse solution; the real limit lets it pass, as on the seed cases.)"""
+    import scvx_reentry.scvx.loop as loop_module
+
+    seen = _record_grids(monkeypatch)
+    sol = sr.solve(brachistochrone("defect-check-real"), nodes=101)
+    assert [(N, S) for N, S, _ in seen] == [(51, 4), (101, 8)]
+    seen.clear()
+    monkeypatch.setattr(loop_module, "COARSE_DEFECT_MAX", 0.0)
+    again = sr.solve(brachistochrone("defect-check-forced"), nodes=101)
+    assert [(N, S) for N, S, _ in seen] == [(51, 4), (51, 8), (101, 8)]
+    assert seen[0][2] == seen[1][2]  # the repeat starts where the first coarse solve did
+    grids = again.timing["grids"]
+    assert [(g["nodes"], g["substeps"]) for g in grids] == [(51, 4), (51, 8), (101, 8)]
+    assert again.iterations == sum(g["iterations"] for g in grids)
+    assert again.status is sr.Status.CONVERGED
+    assert again.tf == pytest.approx(sol.tf, rel=1e-6)
+
+
+def test_max_defect_is_that_of_the_reference_with_the_given_substeps():
+    """``_Loop.max_defect``: at round-off on a solution converged with 8 substeps, RK4
+    error with other numbers of substeps, large for a reference that is no trajectory."""
+    spec = brachistochrone("max-defect").freeze()
+    sol = sr.solve(spec, nodes=6, grid_continuation=False)
+    loop = _Loop(spec, Grid.uniform(6), sol.options, sol.parameters, sol)
+    d1, d2, d8, d32 = (loop.max_defect(S) for S in (1, 2, 8, 32))
+    assert d8 < 1e-11 and d32 < d2 / 100 and d2 < d1 / 10 and d1 < 1e-4
+    loop.ref = replace(loop.ref, tf=loop.ref.tf * 1.1)  # not a trajectory any more
+    assert loop.max_defect(8) > 1e-2
