@@ -238,7 +238,8 @@ def _buffers(res) -> np.ndarray:
 
 
 # largest scaled defect of a converged coarse grid's solution with the last grid's
-# substeps (seed cases: at most 3.3e-4; the spurious coarse solutions: 0.86 and 3.0)
+# substeps (seed cases: at most 1.1e-3, on the coarse grids of N = 100, 200 and 400;
+# the spurious coarse solutions of random guesses: 0.43 to 3.0)
 COARSE_DEFECT_MAX = 1e-2
 PINNED_ITERATIONS = 5  # accepted steps at radius_min before a trust-region reset
 
