@@ -216,8 +216,9 @@ class Options:
         ``substeps``; the path points inside the intervals at most ``coarse_substeps - 1``);
         None: ``substeps`` on every grid. Only the last grid's integration is the answer;
         a coarse grid's trajectory only starts the next one. A coarse grid that
-        converged is checked with ``substeps``: if its defects then exceed 1e-2
-        (scaled), a trajectory only the few substeps allow, it is solved again with
+        converged is checked with ``substeps``: if its defects then exceed
+        ``scvx.loop.COARSE_DEFECT_MAX`` (scaled), a trajectory only the few substeps
+        allow, it is solved again with
         ``substeps`` from the same start. With 4 instead of 8, the 24
         seeded random guesses of ``problems.rizvi2012.robustness`` took 1715 iterations
         and 64 s instead of 1811 and 97 s (docs/algorithm.md, section 9, "Grid
