@@ -112,6 +112,24 @@ def sibling_of(case, cases):
     return other[0] if other else case
 
 
+def job_order(jobs: list[dict], problems: list[str]) -> list[dict]:
+    """The workers in the order they run: problem by problem, and within a problem each N's
+    scvx and peer workers back to back (scvx first), so that the two sides of a ratio are
+    measured within a minute of each other. This machine has phases of minutes in which
+    whole workers run up to 2x slower (at c530b9e the four WB 1.5 scvx workers, histories
+    identical to the bit, took twice their times at 0095003, the peer's a minute later
+    1.3x). A problem's first worker is an scvx one, which writes the initial guess the
+    peer reads."""
+    first = {p: min((j["N"] for j in jobs if j["problem"] == p and j["kind"] == "scvx"),
+                    default=0) for p in problems}
+
+    def key(j):
+        n = j["N"] if j["kind"] == "scvx" else max(j["N"], first[j["problem"]])
+        return problems.index(j["problem"]), n, j["kind"] != "scvx", j["N"]
+
+    return sorted(jobs, key=key)
+
+
 def neighbour_of(case, cases):
     """The case a heat-limit sweep would have solved just before this one: the same vehicle
     (and drag) at the nearest looser heat-rate limit (no limit is the loosest), or, for the
@@ -741,7 +759,9 @@ def render(data: dict, out: Path) -> Path:
         "(*per grid* splits them), *solve time* is the whole sequence, *per iteration on N* is the "
         "mean `t_iteration` of the iterations on the requested grid only. "
         "The first solve of a configuration compiles every grid of its sequence. "
-        "Each configuration runs in a fresh worker process: `scvx_reentry.convex.clear_cache()`, then a "
+        "Each configuration runs in a fresh worker process, problem by problem, each N's scvx and peer workers "
+        "back to back (`job_order`: the two sides of a ratio within a minute of each other, since this machine "
+        "has phases of minutes in which whole workers run slower): `scvx_reentry.convex.clear_cache()`, then a "
         f"**first solve** that pays the compile (DPP canonicalization + first Clarabel call, `sol.timing['compile_s']`), "
         f"made on a problem of the same structure with other numbers (for a seed case its sibling case, e.g. WB_1 for "
         f"WB_1.5; stopped after {PRIMER_ITERATIONS} iteration since only its compile is wanted), then the R timed "
@@ -1012,8 +1032,7 @@ def main(argv=None) -> int:
             for N in peer_nodes:
                 jobs.append(dict(kind="peer", problem=p, N=N, repeats=repeats, guess_path=gpath,
                                  peer_mesh=peer_mesh, **extra))
-        # the peer reads the guess the first scvx worker of its problem saved: scvx first
-        jobs.sort(key=lambda j: (problems.index(j["problem"]), j["kind"] != "scvx", j["N"]))
+        jobs = job_order(jobs, problems)
         t_start = time.perf_counter()
         for i, job in enumerate(jobs, 1):
             print(f"[{i}/{len(jobs)}] {job['kind']:4s} {job['problem']} N={job['N']} R={job['repeats']} ...",

@@ -40,3 +40,18 @@ def test_solve_case_starts_from_a_given_guess(monkeypatch):
     study.solve_case(case, nodes=20, guess=start)
     study.solve_case(case, nodes=20)
     assert seen[0] is start and seen[1] is not start and seen[1] is not None
+
+
+def test_job_order_runs_each_ratio_back_to_back_after_an_scvx_worker(run_module):
+    """Within a problem, each N's scvx and peer workers run one after the other, and the
+    problem's first worker is an scvx one (it writes the guess the peer reads), also when
+    the peer has an N below every scvx N."""
+    jobs = [dict(kind=k, problem=p, N=N) for p in ("B", "A")
+            for k, Ns in (("peer", (25, 50, 100)), ("scvx", (50, 100, 200)))
+            for N in Ns]
+    got = [(j["problem"], j["kind"], j["N"]) for j in run_module.job_order(jobs, ["A", "B"])]
+    want = [("scvx", 50), ("peer", 25), ("peer", 50), ("scvx", 100), ("peer", 100),
+            ("scvx", 200)]
+    assert got == [("A", k, N) for k, N in want] + [("B", k, N) for k, N in want]
+    peers_only = [dict(kind="peer", problem="A", N=N) for N in (100, 50)]
+    assert [j["N"] for j in run_module.job_order(peers_only, ["A"])] == [50, 100]
