@@ -131,7 +131,8 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
     ``coarse_path_points``; a coarse grid with fewer path points that ends INFEASIBLE by
     the stall test or a collapsed trust region is solved again with all of them, and a
     converged coarse grid whose solution has defects above ``COARSE_DEFECT_MAX`` with the
-    last grid's ``substeps`` is solved again with those substeps), and return
+    last grid's ``substeps`` is solved again with those substeps; that defect is its
+    summary's ``coarse_defect``, None where not checked), and return
     the last grid's solution with the whole history (iterations numbered across the grids,
     each record carrying its grid size ``nodes``), the times summed over the grids and
     ``timing['grids']``, one summary per grid."""
@@ -165,8 +166,9 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
             # same start, with all substeps
             defect = (loop.max_defect(opts.substeps)
                       if not last and sol.status is Status.CONVERGED
-                      and stage_opts.substeps < opts.substeps else 0.0)
-            if defect > COARSE_DEFECT_MAX:
+                      and stage_opts.substeps < opts.substeps else None)
+            stages[-1]["coarse_defect"] = defect
+            if defect is not None and defect > COARSE_DEFECT_MAX:
                 if opts.verbose:
                     print(f"grid continuation: N = {grid.N} again with {opts.substeps} "
                           f"substeps: its solution's defects with them reach {defect:.2g} "

@@ -274,6 +274,9 @@ def test_a_coarse_solution_is_checked_with_the_last_grids_substeps(monkeypatch):
     seen = _record_grids(monkeypatch)
     sol = sr.solve(brachistochrone("defect-check-real"), nodes=101)
     assert [(N, S) for N, S, _ in seen] == [(51, 4), (101, 8)]
+    checked = sol.timing["grids"][0]["coarse_defect"]
+    assert 0.0 < checked < loop_module.COARSE_DEFECT_MAX
+    assert sol.timing["grids"][1]["coarse_defect"] is None  # the last grid: not checked
     seen.clear()
     monkeypatch.setattr(loop_module, "COARSE_DEFECT_MAX", 0.0)
     again = sr.solve(brachistochrone("defect-check-forced"), nodes=101)
@@ -281,6 +284,8 @@ def test_a_coarse_solution_is_checked_with_the_last_grids_substeps(monkeypatch):
     assert seen[0][2] == seen[1][2]  # the repeat starts where the first coarse solve did
     grids = again.timing["grids"]
     assert [(g["nodes"], g["substeps"]) for g in grids] == [(51, 4), (51, 8), (101, 8)]
+    assert grids[0]["coarse_defect"] == pytest.approx(checked, rel=1e-9)
+    assert grids[1]["coarse_defect"] is None  # already with all substeps
     assert again.iterations == sum(g["iterations"] for g in grids)
     assert again.status is sr.Status.CONVERGED
     assert again.tf == pytest.approx(sol.tf, rel=1e-6)
