@@ -127,7 +127,7 @@ class ActiveSetQP:
     with a multiplier above the dual tolerance (:meth:`active_rows`). Each
     :meth:`solve` factorizes the KKT matrix of the working set (kept between calls while
     the set does not change) and changes the set, for at most ``MAX_CHANGES`` changes
-    (none when more than ``MAX_MOVES`` inequalities would have to move): while no KKT
+    (none when more than ``max_moves`` inequalities would have to move): while no KKT
     point has been feasible, the inequalities the new point violates enter (of those on
     the same variables, the most violated: :meth:`_separable`); at a feasible one, every
     active inequality with a negative multiplier leaves, and from then on the point moves
@@ -168,7 +168,12 @@ class ActiveSetQP:
     TOL_DUAL = 1e-8  # of the multipliers' sign, relative to 1 + max|y|
     REG = 1e-8  # regularization of the (1,1) and (2,2) blocks
     MAX_CHANGES = 30  # working-set changes per solve before giving up
-    MAX_MOVES = 60  # give up at once when more inequalities must enter or leave
+    # give up at once when more inequalities than max(MAX_MOVES, MOVES_FRACTION * their
+    # count) must enter or leave. A fixed 60 refused every hot start on the 400-node grid
+    # of WB 1.5 (80-155 rows to move among 23962, each attempt then solved by Clarabel at
+    # 0.3 s); 1 % keeps 60 up to the 100-node grids (5962 rows at most in the seed study)
+    MAX_MOVES = 60
+    MOVES_FRACTION = 0.01
     PATIENCE = 10  # give up when the last PATIENCE changes brought no fewer violations
     # (KKT violations: violated inequalities + negative multipliers) than before them
     refusal = ""  # why the last solve returned None (empty after a success)
@@ -185,6 +190,7 @@ class ActiveSetQP:
         P, A = sp.csc_matrix(P), sp.csc_matrix(A)
         rows_A, n = A.shape
         self.n, self.zero, self.nonneg = n, zero, nonneg
+        self.max_moves = max(self.MAX_MOVES, int(self.MOVES_FRACTION * nonneg))
         self.ineq = np.arange(zero, zero + nonneg)
         self.A = A
         st = previous._st if previous is not None else None
@@ -326,7 +332,7 @@ class ActiveSetQP:
                 break  # KKT point of the full QP
             n_bad = violated.size + int(np.count_nonzero(negative))
             bad_counts.append(n_bad)
-            if (change == self.MAX_CHANGES or n_bad > self.MAX_MOVES
+            if (change == self.MAX_CHANGES or n_bad > self.max_moves
                     or no_progress(bad_counts, self.PATIENCE)):
                 self.refusal = (f"not optimal after {change} changes ({violated.size} "
                                 f"violated inequalities, {n_bad - violated.size} negative "

@@ -331,3 +331,37 @@ def test_a_refusal_kind_drops_the_numbers_and_the_parenthesis():
     why = "not optimal after 12 changes (3 violated inequalities, 15 negative multipliers)"
     assert ActiveSetQP.refusal_kind(why) == "not optimal after # changes"
     assert ActiveSetQP.refusal_kind("") == ""
+
+
+@pytest.mark.parametrize("filler, solved", [(1000, False), (7500, True)])
+def test_the_move_limit_grows_with_the_number_of_inequalities(filler, solved):
+    """70 upper bounds of x_0 (1.8, 1.801, ...) become violated at once. Among 1000 other,
+    inactive rows that is more than the 60 moves allowed (a refusal before any change);
+    among 7500 the limit is 1 % of the rows (75) and the most violated bound enters,
+    as Clarabel's answer has it."""
+    n, k = 6, 70
+    q = np.array([-3.0, -2.0, -1.0, 0.5, 1.0, 2.0])
+    e0 = sp.csr_matrix((np.ones(k), (np.arange(k), np.zeros(k))), shape=(k, n))
+    e1 = sp.csr_matrix((np.ones(filler), (np.arange(filler), np.ones(filler))),
+                       shape=(filler, n))
+    A = sp.vstack([sp.csr_matrix(np.ones((1, n))), e0, e1], format="csc")
+    P = sp.eye(n, format="csc")
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    cones = [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(k + filler)]
+
+    def data(b_eq):
+        b = np.concatenate([[b_eq], 1.8 + 1e-3 * np.arange(k), np.full(filler, 100.0)])
+        return b, clarabel.DefaultSolver(P, q, A, b, cones, settings).solve()
+
+    b, sol = data(-12.0)
+    act = ActiveSetQP(P, q, A, b, 1, k + filler, np.array(sol.s), np.array(sol.z))
+    assert act.active.size == 0 and act.max_moves == max(60, (k + filler) // 100)
+    b2, sol2 = data(1.0)
+    moved = act.solve(b2)
+    if not solved:
+        assert moved is None and act.refusal.startswith(f"not optimal after 0 changes ({k} ")
+        return
+    assert moved is not None, act.refusal
+    np.testing.assert_allclose(moved.x, sol2.x, atol=1e-6)
+    assert moved.x[0] == pytest.approx(1.8, abs=1e-9)
