@@ -307,17 +307,11 @@ def test_after_the_drop_the_point_steps_only_to_the_first_row_in_its_way():
     np.testing.assert_allclose(out.x, [0.75, 0.75, -0.5, -0.5, -1.0, -1.0], atol=1e-9)
 
 
-def test_a_replay_of_recorded_attempts_gives_the_live_outcomes():
+def test_a_replay_of_recorded_attempts_gives_the_live_outcomes(load_script):
     """benchmarks/working_set_replay.py: the attempts recorded during a solve, replayed
     with this tree's ActiveSetQP, are solved or refused as they were in the solve, and
     every refusal says why."""
-    import importlib.util
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "working_set_replay.py"
-    spec = importlib.util.spec_from_file_location("working_set_replay", path)
-    replay = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(replay)
+    replay = load_script("benchmarks/working_set_replay.py")
     model = brachistochrone().freeze()
     events = replay.record_events(lambda: sr.solve(model, nodes=21))
     live = [e[3] for e in events if e[0] == "solve"]

@@ -3,9 +3,6 @@ study's solve_case handing a given start to the solver."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
 from problems.rizvi2012 import study
@@ -13,12 +10,8 @@ from problems.rizvi2012.cases import CASES
 
 
 @pytest.fixture(scope="module")
-def run_module():
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "run.py"
-    spec = importlib.util.spec_from_file_location("benchmark_run", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def run_module(load_script):
+    return load_script("benchmarks/run.py")
 
 
 def test_neighbour_is_the_same_vehicle_at_the_nearest_looser_limit(run_module):

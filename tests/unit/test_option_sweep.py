@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
 
 @pytest.fixture(scope="module")
-def sweep():
-    path = Path(__file__).resolve().parents[2] / "benchmarks" / "option_sweep.py"
-    spec = importlib.util.spec_from_file_location("option_sweep", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def sweep(load_script):
+    return load_script("benchmarks/option_sweep.py")
 
 
 def test_table_counts_iterations_and_losses_against_the_defaults(sweep):
