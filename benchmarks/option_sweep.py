@@ -49,6 +49,10 @@ VARIANTS = (
     {"backtracking": 4},
     {"theta_max": 0.3},
     {"coarsest_nodes": 20},
+    {"tol_cost_coarse": 1e-3},
+    {"tol_cost_coarse": 1e-5},
+    {"coarse_substeps": 2},
+    {"coarse_substeps": None},
     {"grid_continuation": False},
 )
 
