@@ -6,7 +6,9 @@ once per variant, each variant the defaults with the options given changed. Prin
 row per variant: iterations per case (all grids of the grid continuation counted, as goal
 (5) of issue 4 counts them), their total, the status of any case that did not converge,
 the largest relative loss of objective against the defaults' (crossrange: positive means
-a lower optimum), and the summed solve time. The default variants are those of
+a lower optimum), and the summed solve time (after an untimed first round, which pays
+the compiles that every later solve finds cached), with the Clarabel calls and the
+seconds in them (``IterationRecord.solves``, ``t_solver - t_active_set``). The default variants are those of
 docs/algorithm.md, section 9 (*How much the options move the iteration count*); pass
 others as JSON objects. Times are wall times of one run, one case after the other; the
 iteration counts do not depend on the machine's speed. Run:
@@ -54,11 +56,15 @@ VARIANTS = (
     {"coarse_substeps": 2},
     {"coarse_substeps": None},
     {"grid_continuation": False},
+    # Clarabel's duality-gap tolerances (default 1e-8) nearer the SCvx stopping test's
+    {"clarabel": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7}},
+    {"clarabel": {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6}},
 )
 
 
 def solve_all(nodes: int, overrides: dict) -> dict:
-    """``{case: (status name, iterations, objective, seconds)}`` for the feasible cases."""
+    """``{case: (status name, iterations, objective, seconds, Clarabel calls, seconds in
+    them)}`` for the feasible cases."""
     by_name = {c.name: c for c in CASES}
     options = STUDY_OPTIONS.replace(**overrides)
     out = {}
@@ -66,7 +72,8 @@ def solve_all(nodes: int, overrides: dict) -> dict:
         t0 = time.perf_counter()
         sol, _ = solve_case(by_name[name], nodes, options=options)
         out[name] = (sol.status.name, sol.iterations, float(sol.objective),
-                     time.perf_counter() - t0)
+                     time.perf_counter() - t0, sum(r.solves for r in sol.history),
+                     sum(r.t_solver - r.t_active_set for r in sol.history))
     return out
 
 
@@ -76,17 +83,19 @@ def table(rows: list[tuple[dict, dict]]) -> str:
     cases = list(rows[0][1])
     base = {c: rows[0][1][c][2] for c in cases}
     head = ("| variant | " + " | ".join(cases)
-            + " | total | not converged | largest objective loss | time s |")
-    lines = [head, "|" + "---|" * (len(cases) + 5)]
+            + " | total | not converged | largest objective loss | time s | Clarabel calls "
+            "(s) |")
+    lines = [head, "|" + "---|" * (len(cases) + 6)]
     for overrides, res in rows:
         label = json.dumps(overrides) if overrides else "defaults"
         its = [res[c][1] for c in cases]
         failed = ", ".join(f"{c} {res[c][0]}" for c in cases if res[c][0] != "CONVERGED")
         loss = max((base[c] - res[c][2]) / abs(base[c]) for c in cases)
         seconds = sum(res[c][3] for c in cases)
+        calls, in_calls = sum(res[c][4] for c in cases), sum(res[c][5] for c in cases)
         lines.append(f"| `{label}` | " + " | ".join(str(i) for i in its)
                      + f" | {sum(its)} | {failed or '-'} | {100 * loss:+.3f} % | "
-                     f"{seconds:.1f} |")
+                     f"{seconds:.1f} | {calls} ({in_calls:.2f}) |")
     return "\n".join(lines)
 
 
@@ -97,6 +106,7 @@ def main(argv=None) -> int:
                    help="option overrides, one JSON object per variant")
     p.add_argument("--json", type=Path, help="also write the results to this file")
     args = p.parse_args(argv)
+    solve_all(args.nodes, {})  # untimed: the first solves pay the compiles (cached after)
     rows = []
     for overrides in [{}] + args.variants:
         rows.append((overrides, solve_all(args.nodes, overrides)))
@@ -105,7 +115,8 @@ def main(argv=None) -> int:
     if args.json:
         args.json.write_text(json.dumps(
             [{"overrides": o, "cases": {c: dict(zip(("status", "iterations", "objective",
-                                                     "seconds"), v))
+                                                     "seconds", "clarabel_calls",
+                                                     "clarabel_s"), v))
                                         for c, v in r.items()}} for o, r in rows],
             indent=1))
     return 0
