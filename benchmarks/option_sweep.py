@@ -2,16 +2,16 @@
 
 Solves the five feasible seed cases at N = 100 (``problems.rizvi2012.study.solve_case``:
 the study's clustered grid and constant-control guess) with the library's defaults, then
-once per variant, each variant the defaults with the options given changed. Prints one
-row per variant: iterations per case (all grids of the grid continuation counted, as goal
-(5) of issue 4 counts them), their total, the status of any case that did not converge,
-the largest relative loss of objective against the defaults' (crossrange: positive means
-a lower optimum), and the summed solve time (after an untimed first round, which pays
-the compiles that every later solve finds cached), with the Clarabel calls and the
-seconds in them (``IterationRecord.solves``, ``t_solver - t_active_set``). The default variants are those of
-docs/algorithm.md, section 9 (*How much the options move the iteration count*); pass
-others as JSON objects. Times are wall times of one run, one case after the other; the
-iteration counts do not depend on the machine's speed. Run:
+once per variant, each variant the defaults with the options given changed. Prints one row
+per variant: iterations per case (all grids of the grid continuation counted, as goal (5)
+of issue 4 counts them), their total, the status of any case that did not converge, the
+largest relative loss of objective against the defaults' (crossrange: positive means a
+lower optimum), and the summed solve time (after an untimed first round, which pays the
+compiles that every later solve finds cached), with the Clarabel calls and the seconds in
+them (``IterationRecord.solves``, ``t_solver - t_active_set``). The default variants are
+those of docs/algorithm.md, section 9 (*How much the options move the iteration count*);
+pass others as JSON objects. Times are wall times of one run, one case after the other;
+the iteration counts do not depend on the machine's speed. Run:
 
     python benchmarks/option_sweep.py [--variants '{"grow": 3.0}' '{"rho1": 0.1}']
         [--nodes 100] [--json FILE]
