@@ -82,7 +82,7 @@ def install(floor: float, only_nodes: int | None = None):
         N, n, m = self.grid.N, self.spec.n, self.spec.m
         p = N * m + 1
         lam = getattr(self, "_cn_lam", None)
-        lin = getattr(self, "_cn_lin", {}).get(id(self.ref))
+        lin = next((li for r, li in getattr(self, "_cn_lin", []) if r is self.ref), None)
         if lam is None or lin is None or only_nodes not in (None, N):
             C, R = original_chol(self), np.zeros((p, p))
         else:
@@ -107,10 +107,9 @@ def install(floor: float, only_nodes: int | None = None):
 
     def linearize(self, ref, evaluated=None):
         out = original_linearize(self, ref, evaluated)
-        if not hasattr(self, "_cn_lin"):
-            self._cn_lin = {}
-        self._cn_lin = {id(ref): out, **{k: v for k, v in self._cn_lin.items()
-                                          if k == id(self.ref)}}
+        # the linearizations of the reference and of the latest candidate (by identity)
+        self._cn_lin = [(ref, out)] + [(r, li) for r, li in getattr(self, "_cn_lin", [])
+                                       if r is self.ref and r is not ref]
         return out
 
     def quadratic(chol, dZ, dtf, n):
