@@ -26,16 +26,17 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from seed_cases import FEASIBLE  # noqa: E402
 
 from problems.rizvi2012.cases import CASES  # noqa: E402
-from problems.rizvi2012.robustness import random_guess  # noqa: E402
+from problems.rizvi2012.robustness import random_guesses  # noqa: E402
 from problems.rizvi2012.study import GRID_CLUSTERING, STUDY_OPTIONS, build  # noqa: E402
 from scvx_reentry import solve  # noqa: E402
 from scvx_reentry.transcription import FunctionEvaluator, Grid  # noqa: E402
 from scvx_reentry.transcription.linearize import Reference, evaluate  # noqa: E402
 from scvx_reentry.transcription.scaling import Scaling  # noqa: E402
-
-FEASIBLE = [c.name for c in CASES if not (c.vehicle == "WR" and c.heat_limit_MW == 5.0)]
 
 
 def guess_of(name: str, seed: int | None, run: int | None):
@@ -43,9 +44,7 @@ def guess_of(name: str, seed: int | None, run: int | None):
     case = {c.name: c for c in CASES}[name]
     model, guess, veh = build(case)
     if seed is not None:
-        rng = np.random.default_rng([seed, CASES.index(case)])
-        for i in range(run + 1):  # the same draws as robustness.run
-            guess = random_guess(rng, veh, "simulation" if i % 2 == 0 else "linear")
+        *_, (_, guess) = random_guesses(case, veh, seed, run + 1)
     return model.freeze(), guess
 
 

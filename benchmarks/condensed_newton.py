@@ -31,8 +31,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from exact_hessian import exact_blocks  # noqa: E402
-from reduced_hessian import mayer_hessian, step_basis  # noqa: E402
+from reduced_hessian import exact_reduced  # noqa: E402
 import seed_cases  # noqa: E402
 
 from problems.rizvi2012.cases import CASES  # noqa: E402
@@ -43,18 +42,9 @@ from scvx_reentry.scvx import loop  # noqa: E402
 
 
 def condensed_hessian(lp, lin, lam, floor: float) -> np.ndarray:
-    """``(p, p)`` exact Hessian of the Lagrangian on ``v`` at the loop's reference, its
-    eigenvalues clipped at ``floor``."""
-    spec, ref = lp.spec, lp.ref
-    N, n, m = lp.grid.N, spec.n, spec.m
-    M, _ = lp._scaled(lin)
-    Sx, W = step_basis(M, N, n, m)
-    H = exact_blocks(lp, ref.X, ref.U, float(ref.tf), lam)
-    H = 0.5 * (H + np.swapaxes(H, 1, 2))
-    K, d, p = W.shape
-    T = np.einsum("kde,kep->kdp", H, W)
-    Hr = W.reshape(K * d, p).T @ T.reshape(K * d, p)
-    Hr += Sx[-1].T @ mayer_hessian(lp, ref.X[-1], float(ref.tf)) @ Sx[-1]
+    """``(p, p)`` exact Hessian of the Lagrangian on ``v`` at the loop's reference
+    (``reduced_hessian.exact_reduced``), its eigenvalues clipped at ``floor``."""
+    Hr, _, _ = exact_reduced(lp, lin, lam)
     w, V = np.linalg.eigh(0.5 * (Hr + Hr.T))
     return (V * np.maximum(w, floor)) @ V.T
 

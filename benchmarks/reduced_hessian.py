@@ -111,18 +111,33 @@ def null_space(C: np.ndarray, p: int) -> np.ndarray:
     return Vt[rank:].T
 
 
+def condense(W: np.ndarray, blocks: np.ndarray) -> np.ndarray:
+    """``W' blockdiag(blocks) W`` ``(p, p)``: interval blocks ``(K, d, d)`` on ``w_k``
+    carried onto ``v`` by :func:`step_basis`'s ``W (K, d, p)``."""
+    K, d, p = W.shape
+    T = np.einsum("kde,kep->kdp", blocks, W)
+    return W.reshape(K * d, p).T @ T.reshape(K * d, p)
+
+
+def exact_reduced(lp, lin, lam) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(H_r (p, p), Sx, W)``: the exact Hessian of the Lagrangian on ``v`` at the loop's
+    reference (the exact blocks, symmetrized, and the Mayer term's Hessian), with
+    :func:`step_basis` of the linearization ``lin`` of that reference."""
+    spec, ref = lp.spec, lp.ref
+    M, _ = lp._scaled(lin)
+    Sx, W = step_basis(M, lp.grid.N, spec.n, spec.m)
+    H = exact_blocks(lp, ref.X, ref.U, float(ref.tf), lam)
+    H = 0.5 * (H + np.swapaxes(H, 1, 2))
+    Hm = mayer_hessian(lp, ref.X[-1], float(ref.tf))
+    return condense(W, H) + Sx[-1].T @ Hm @ Sx[-1], Sx, W
+
+
 def analyse(lp, lin, lam, B: np.ndarray) -> dict:
     """The reduced Hessians and Newton decreases at the loop's current reference."""
     spec, sc = lp.spec, lp.sc
     N, n, m = lp.grid.N, spec.n, spec.m
-    ref = lp.ref
-    M, _ = lp._scaled(lin)
-    Sx, W = step_basis(M, N, n, m)
-    H = exact_blocks(lp, ref.X, ref.U, float(ref.tf), lam)
-    H = 0.5 * (H + np.swapaxes(H, 1, 2))
-    Hm = mayer_hessian(lp, ref.X[-1], float(ref.tf))
-    H_r = np.einsum("kdp,kde,keq->pq", W, H, W) + Sx[-1].T @ Hm @ Sx[-1]
-    B_r = np.einsum("kdp,kde,keq->pq", W, B, W)
+    H_r, Sx, W = exact_reduced(lp, lin, lam)
+    B_r = condense(W, B)
     gz = lin.cost_grad_z * sc.z_scale  # (N, n + m) scaled
     g = np.einsum("kn,knp->p", gz[:, :n], Sx)
     g[:N * m] += gz[:, n:].reshape(-1)

@@ -37,7 +37,7 @@ from .cases import CASES, Case
 from .make_docs import _git
 from .study import GRID_CLUSTERING, STUDY_OPTIONS, build
 
-__all__ = ["random_guess", "run"]
+__all__ = ["random_guess", "random_guesses", "run"]
 
 DEG = np.pi / 180
 REFERENCE = Path(__file__).resolve().parents[2] / "tests" / "reference" / "data"
@@ -64,6 +64,16 @@ def random_guess(rng: np.random.Generator, vehicle, kind: str) -> Guess:
     states = {k: start[k] + (end[k] - start[k]) * s for k in start}
     controls = dict(alpha=np.full_like(t, alpha), sigma=np.full_like(t, sigma))
     return Guess(t=t, states=states, controls=controls)
+
+
+def random_guesses(case: Case, veh, seed: int, count: int):
+    """The ``count`` random guesses that :func:`run` solves ``case`` from with ``seed``,
+    as ``(kind, guess)``: a forward simulation and a linear interpolation in turn, each
+    drawn from one generator seeded by ``(seed, the case's index)``."""
+    rng = np.random.default_rng([seed, CASES.index(case)])
+    for i in range(count):
+        kind = "simulation" if i % 2 == 0 else "linear"
+        yield kind, random_guess(rng, veh, kind)
 
 
 def _reference_crossrange(case: Case) -> float:
@@ -93,12 +103,9 @@ def run(case: Case, guesses: int, seed: int, nodes: int = 100,
     model, _, veh = build(case)
     spec = model.freeze()
     tau = Grid.clustered(nodes, GRID_CLUSTERING).tau
-    rng = np.random.default_rng([seed, CASES.index(case)])
     label = case.name + (" continuation" if continuation else "")
     rows = []
-    for i in range(guesses):
-        kind = "simulation" if i % 2 == 0 else "linear"
-        guess = random_guess(rng, veh, kind)
+    for i, (kind, guess) in enumerate(random_guesses(case, veh, seed, guesses)):
         t0 = time.perf_counter()
         if continuation:
             path = [v for v in CONTINUATION_MW if v > case.heat_limit_MW] + [case.heat_limit_MW]

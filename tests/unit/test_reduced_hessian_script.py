@@ -36,3 +36,14 @@ def test_null_space_is_an_orthonormal_basis_of_the_held_steps(rh):
     np.testing.assert_allclose(C @ Q, 0.0, atol=1e-12)
     np.testing.assert_allclose(Q.T @ Q, np.eye(5), atol=1e-12)
     assert rh.null_space(np.zeros((0, 4)), 4).shape == (4, 4)
+
+
+def test_condense_is_the_block_diagonal_matrix_seen_through_the_step_basis(rh):
+    rng = np.random.default_rng(3)
+    K, d, p = 4, 3, 5
+    W, B = rng.normal(size=(K, d, p)), rng.normal(size=(K, d, d))
+    full = np.zeros((K * d, K * d))
+    for k in range(K):
+        full[k * d:(k + 1) * d, k * d:(k + 1) * d] = B[k]
+    Wf = W.reshape(K * d, p)
+    np.testing.assert_allclose(rh.condense(W, B), Wf.T @ full @ Wf, atol=1e-12)
