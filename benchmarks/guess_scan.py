@@ -25,7 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import seed_cases  # noqa: E402
 from problems.rizvi2012.cases import CASES  # noqa: E402
-from problems.rizvi2012.study import GRID_CLUSTERING, STUDY_OPTIONS, build  # noqa: E402
+from problems.rizvi2012.study import GRID_CLUSTERING, STUDY_OPTIONS, model_of  # noqa: E402
 from scvx_reentry import reentry, solve  # noqa: E402
 from scvx_reentry.transcription import Grid  # noqa: E402
 
@@ -51,7 +51,7 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             row, total, phi = [], 0, {}
             for case in cases:
-                model, _, veh = build(case)
+                model, veh = model_of(case)
                 guess = reentry.constant_control_guess(veh, alpha=a * DEG, sigma=s * DEG)
                 phi[case.vehicle] = float(guess.states["phi"][-1])
                 sol = solve(model, nodes=tau, guess=guess, options=STUDY_OPTIONS)

@@ -47,18 +47,28 @@ VARIANTS = (
     {"control_smoothing": 0.3},
     {"control_smoothing": 3.0},
     {"correction_progress": 0.1},
+    {"correction_progress": 0.6},
+    {"second_order_correction": 1},
+    {"second_order_correction": 2},
     {"second_order_correction": 8, "correction_progress": 0.1},
+    {"radius_initial": 0.3},
+    {"w_virtual": 10.0, "w_buffer": 10.0},
+    {"w_virtual": 100.0, "w_buffer": 100.0},
+    {"adaptive_weights": True},
     {"backtracking": 4},
     {"theta_max": 0.3},
     {"coarsest_nodes": 20},
     {"tol_cost_coarse": 1e-3},
     {"tol_cost_coarse": 1e-5},
+    {"tol_cost_coarse": 1e-2},
     {"coarse_substeps": 2},
     {"coarse_substeps": None},
     {"grid_continuation": False},
     # Clarabel's duality-gap tolerances (default 1e-8) nearer the SCvx stopping test's
     {"clarabel": {"tol_gap_abs": 1e-7, "tol_gap_rel": 1e-7}},
     {"clarabel": {"tol_gap_abs": 1e-6, "tol_gap_rel": 1e-6}},
+    # Clarabel's multithreaded sparse LDL' (faer) instead of QDLDL
+    {"clarabel": {"direct_solve_method": "faer"}},
 )
 
 

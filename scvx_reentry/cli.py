@@ -55,7 +55,7 @@ def _solve_and_save(case, nodes: int, out_dir: Path, verify: bool, inputs: str) 
 def reproduce(args) -> int:
     from problems.rizvi2012 import CASES, TABLE3
     from problems.rizvi2012.cases import Case
-    from problems.rizvi2012.study import REPRODUCE_NODES, build, case_inputs
+    from problems.rizvi2012.study import REPRODUCE_NODES, case_inputs, model_of
     from scvx_reentry import Solution
 
     if args.nodes is None:
@@ -70,7 +70,7 @@ def reproduce(args) -> int:
     todo = []
     for i, case in enumerate(cases):
         inputs = case_inputs(case, nodes=args.nodes)
-        prev = None if args.fresh else _previous(out_dir, case, inputs, build(case)[0])
+        prev = None if args.fresh else _previous(out_dir, case, inputs, model_of(case)[0])
         if prev is not None:
             results[i] = prev[0]
             print(f"[{i + 1}/{n}] {case.name}: already solved with the same inputs "
@@ -105,7 +105,7 @@ def reproduce(args) -> int:
                 done(futures[fut], fut.result())
     solved = []
     for case in cases:
-        model, _, veh = build(case)
+        model, veh = model_of(case)
         solved.append((case, Solution.load(out_dir / f"{case.name}.npz", model=model), veh))
     head = (f"{'case':<10} {'status':<15} {'T s':>8} {'Rdown km':>9} {'Rcross km':>10} "
             f"{'nz g':>6} {'Q GJ':>7} {'Qdot MW':>8} {'q kPa':>7} {'iter':>5} {'time s':>7}")

@@ -33,7 +33,7 @@ from scvx_reentry.transcription.grid import continuation_sizes
 
 from .cases import CASES, TABLE3, Case
 from .figures import Q_MAX, columns_to_histories, histories, write_figures
-from .study import REPRODUCE_NODES, STUDY_OPTIONS, build, solve_case
+from .study import REPRODUCE_NODES, STUDY_OPTIONS, model_of, solve_case
 
 __all__ = ["main", "run_cases", "write_pages"]
 
@@ -65,7 +65,7 @@ def run_case(case: Case, nodes: int, from_dir: Path | None) -> dict:
     path = None if from_dir is None else from_dir / f"{case.name}.npz"
     t0 = time.perf_counter()
     if path is not None and path.exists():
-        model, _guess, veh = build(case)
+        model, veh = model_of(case)
         sol = Solution.load(path, model=model)
         origin = f"loaded from {path}"
         print(f"{case.name}: loaded {path}", flush=True)

@@ -35,7 +35,7 @@ from scvx_reentry.transcription import Grid
 
 from .cases import CASES, Case
 from .make_docs import _git
-from .study import GRID_CLUSTERING, STUDY_OPTIONS, build
+from .study import GRID_CLUSTERING, STUDY_OPTIONS, model_of
 
 __all__ = ["random_guess", "random_guesses", "run"]
 
@@ -100,7 +100,7 @@ def run(case: Case, guesses: int, seed: int, nodes: int = 100,
     optimum of the NLP too, not an artefact of SCvx. ``options``: the study's by default.
     """
     ref = _reference_crossrange(case)
-    model, _, veh = build(case)
+    model, veh = model_of(case)
     spec = model.freeze()
     tau = Grid.clustered(nodes, GRID_CLUSTERING).tau
     label = case.name + (" continuation" if continuation else "")

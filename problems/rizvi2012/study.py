@@ -17,13 +17,18 @@ __all__ = ["solve_case", "summarize", "case_inputs", "STUDY_OPTIONS"]
 STUDY_OPTIONS = Options()
 
 
-def build(case: Case):
-    """The declared model and the initial guess of a case."""
+def model_of(case: Case):
+    """The declared model of a case and its vehicle, ``(model, vehicle)``, without the
+    initial guess (whose forward simulation takes about 60 ms)."""
     veh = physics.vehicle(case.vehicle, drag=case.drag)
     lim = None if case.heat_limit_MW is None else case.heat_limit_MW * 1e6
-    model = reentry.reentry_model(veh, heat_rate_limit=lim, name=f"rizvi2012-{case.name}")
-    guess = reentry.constant_control_guess(veh)
-    return model, guess, veh
+    return reentry.reentry_model(veh, heat_rate_limit=lim, name=f"rizvi2012-{case.name}"), veh
+
+
+def build(case: Case):
+    """The declared model, the initial guess and the vehicle of a case."""
+    model, veh = model_of(case)
+    return model, reentry.constant_control_guess(veh), veh
 
 
 # Nodes denser near both ends, where the entry pull-out (peak n_z, heat limit reached) and
@@ -44,10 +49,12 @@ def solve_case(case: Case, nodes: int = 100, options: Options = STUDY_OPTIONS, g
 
     ``guess`` (e.g. the Solution of a neighbouring case) replaces the case's constant-control
     initial guess."""
-    model, own_guess, veh = build(case)
+    if guess is None:
+        model, guess, veh = build(case)
+    else:
+        model, veh = model_of(case)
     tau = Grid.clustered(nodes, GRID_CLUSTERING).tau
-    start = own_guess if guess is None else guess
-    return solve(model, nodes=tau, guess=start, options=options), veh
+    return solve(model, nodes=tau, guess=guess, options=options), veh
 
 
 def _source_hash() -> str:

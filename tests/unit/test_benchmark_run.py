@@ -26,13 +26,17 @@ def test_neighbour_is_the_same_vehicle_at_the_nearest_looser_limit(run_module):
 
 
 def test_solve_case_starts_from_a_given_guess(monkeypatch):
-    seen = []
+    seen, simulated = [], []
     monkeypatch.setattr(study, "solve", lambda model, nodes, guess, options: seen.append(guess))
+    own = study.reentry.constant_control_guess
+    monkeypatch.setattr(study.reentry, "constant_control_guess",
+                        lambda veh: simulated.append(veh) or own(veh))
     case = next(c for c in CASES if c.name == "WB_1")
     start = object()
     study.solve_case(case, nodes=20, guess=start)
+    assert seen == [start] and simulated == []  # a given start: no forward simulation
     study.solve_case(case, nodes=20)
-    assert seen[0] is start and seen[1] is not start and seen[1] is not None
+    assert seen[1] is not start and seen[1] is not None and len(simulated) == 1
 
 
 def test_job_order_runs_each_ratio_back_to_back_after_an_scvx_worker(run_module):
