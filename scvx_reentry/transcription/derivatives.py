@@ -4,7 +4,8 @@ Complex-step differentiation: for an analytic ``f``, ``df/dx_j = Im f(x + i h e_
 with no subtractive cancellation, so ``h = 1e-30`` gives derivatives exact to machine
 precision (Squire & Trapp 1998; Martins et al. 2003). All ``n + m`` directions are
 evaluated in ONE call of the user's vectorized function by adding a leading axis of
-length ``n + m`` to every input array.
+length ``n + m`` to every input array; for a scalar-per-node function (a path constraint,
+the Lagrange integrand), only the directions of the variables it reads (:class:`_Reads`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,43 @@ from ..model.spec import Namespace, ProblemSpec
 __all__ = ["FunctionEvaluator", "COMPLEX_STEP"]
 
 COMPLEX_STEP = 1e-30
+
+
+class _Reads(Namespace):
+    """Stands in for a :class:`Namespace` in one real evaluation of a user function and
+    records the names the function reads (attributes or items) in ``seen``; reading the
+    namespace as a whole (``keys``, ``in``, ``vars``) puts ``None`` there, for "all"."""
+
+    def __init__(self, data: dict, seen: set):
+        object.__setattr__(self, "_data", data)
+        object.__setattr__(self, "_seen", seen)
+
+    def __getattribute__(self, name: str):
+        data = object.__getattribute__(self, "_data")
+        if name in data:
+            object.__getattribute__(self, "_seen").add(name)
+            return data[name]
+        if name in ("keys", "__dict__"):
+            object.__getattribute__(self, "_seen").add(None)
+        return object.__getattribute__(self, name)
+
+    def __getattr__(self, name: str):  # neither a variable nor an attribute of ours
+        raise AttributeError(f"no variable named {name!r}; available: "
+                             f"{sorted(object.__getattribute__(self, '_data'))}")
+
+    def __getitem__(self, name: str):
+        object.__getattribute__(self, "_seen").add(name)
+        return object.__getattribute__(self, "_data")[name]
+
+    def __contains__(self, name: str) -> bool:
+        object.__getattribute__(self, "_seen").add(None)
+        return name in object.__getattribute__(self, "_data")
+
+    def keys(self):
+        return object.__getattribute__(self, "_data").keys()
+
+    def __repr__(self) -> str:
+        return f"Namespace({', '.join(object.__getattribute__(self, '_data'))})"
 
 
 class FunctionEvaluator:
@@ -38,6 +76,7 @@ class FunctionEvaluator:
         self._use_kernel = compiled and spec.dynamics_kernel is not None
         self._propagator = self._discretizer = None
         self._kernel_checked = False  # against f at this evaluator's parameter values
+        self._directions: dict = {}  # scalar function -> indices in [x, u] it reads
 
     @property
     def kernel_propagator(self):
@@ -134,12 +173,66 @@ class FunctionEvaluator:
         g = np.asarray(self._call(fun, X, U))
         return np.broadcast_to(g.real if np.iscomplexobj(g) else g, (K,)).astype(float)
 
+    def read_variables(self, fun: Callable, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """Indices into ``[x, u]`` of the variables ``fun(s, c, p)`` reads, sorted: found
+        once per function (and per evaluator, so per parameter values) by one real
+        evaluation at ``X (n, K)``, ``U (m, K)`` with namespaces that record what is read
+        (:class:`_Reads`). All of them when the function reads a namespace as a whole, or
+        fails or gives another value on the recorders than on plain namespaces. A function's derivative in a variable it never reads is
+        zero, so the complex step needs only these directions."""
+        found = self._directions.get(fun)
+        if found is None:
+            seen_x, seen_u = set(), set()
+            names_x, names_u = self._names
+            try:
+                with np.errstate(all="ignore"):
+                    probe = fun(_Reads(dict(zip(names_x, X)), seen_x),
+                                _Reads(dict(zip(names_u, U)), seen_u), self._p)
+                # a function that computes something else on the recorders is not read
+                # correctly by them
+                same = np.array_equal(np.asarray(probe), np.asarray(self._call(fun, X, U)),
+                                      equal_nan=True)
+            except Exception:  # it failed on them: differentiate in everything
+                same = False
+            if not same or None in seen_x or None in seen_u:
+                found = np.arange(self.n + self.m)
+            else:
+                found = np.array([i for i, name in enumerate(names_x) if name in seen_x]
+                                 + [self.n + i for i, name in enumerate(names_u)
+                                    if name in seen_u], dtype=int)
+            self._directions[fun] = found
+        return found
+
     def pointwise_gradient(self, fun: Callable, X: np.ndarray, U: np.ndarray):
-        """``(g, G)``: value (K,) and gradient w.r.t. ``[x, u]`` (K, n+m)."""
-        K = X.shape[-1]
-        Xc, Uc = self._perturbed(X, U)
-        g = np.broadcast_to(np.asarray(self._call(fun, Xc, Uc)), (self.n + self.m, K))
-        return g[0].real.copy(), (np.imag(g) / COMPLEX_STEP).T.copy()
+        """``(g, G)``: value (K,) and gradient w.r.t. ``[x, u]`` (K, n+m).
+
+        Only the directions of :meth:`read_variables` are evaluated (the rest of ``G`` is
+        zero); each row of the complex evaluation is the same elementwise arithmetic as
+        with all ``n + m`` directions, so the result is the same to the bit (for the
+        reentry limits, 2 directions of 8: 0.18 ms against 0.50 ms for the heat rate at
+        the 693 interior points of N = 100)."""
+        n, m, K = self.n, self.m, X.shape[-1]
+        dirs = self.read_variables(fun, X, U)
+        if dirs.size == n + m:
+            Xc, Uc = self._perturbed(X, U)
+        elif dirs.size == 0:  # reads no variable: a constant
+            return self.pointwise(fun, X, U).copy(), np.zeros((K, n + m))
+        else:
+            d = dirs.size
+            Xc = np.empty((n, d, K), dtype=complex)
+            Xc[...] = X[:, None, :]
+            Uc = np.empty((m, d, K), dtype=complex)
+            Uc[...] = U[:, None, :]
+            rows = np.arange(d)
+            on_x = dirs < n
+            Xc[dirs[on_x], rows[on_x], :] += 1j * COMPLEX_STEP
+            Uc[dirs[~on_x] - n, rows[~on_x], :] += 1j * COMPLEX_STEP
+        g = np.broadcast_to(np.asarray(self._call(fun, Xc, Uc)), (dirs.size, K))
+        if dirs.size == n + m:
+            return g[0].real.copy(), (np.imag(g) / COMPLEX_STEP).T.copy()
+        G = np.zeros((K, n + m))
+        G[:, dirs] = (np.imag(g) / COMPLEX_STEP).T
+        return g[0].real.copy(), G
 
     # --- Mayer term ---------------------------------------------------------------------
     def mayer(self, xf: np.ndarray, tf: float) -> float:

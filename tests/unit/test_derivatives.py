@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import scvx_reentry as sr
+from scvx_reentry.model.spec import Namespace
 from scvx_reentry.transcription import FunctionEvaluator
 
 G = 9.81
@@ -262,3 +263,53 @@ def test_mayer_gradient_of_symbols():
     phi, dx, dtf = ev.mayer_gradient(np.array([10.0, -5.0, 9.0]), 1.8)
     assert (phi, dtf) == (9.0, 0.0)
     np.testing.assert_array_equal(dx, [0.0, 0.0, 1.0])
+
+
+def _all_directions(ev, fun, X, U):
+    """The complex step of ``fun`` in every direction (what pointwise_gradient did before
+    it learnt which variables a function reads)."""
+    Xc, Uc = ev._perturbed(X, U)
+    g = np.broadcast_to(np.asarray(ev._call(fun, Xc, Uc)), (ev.n + ev.m, X.shape[-1]))
+    return g[0].real, np.imag(g).T / 1e-30
+
+
+@pytest.mark.parametrize("fun, reads", [
+    (lambda s, c, p: s.V ** 2 * np.exp(-s.h / H) * np.cos(c.a), [0, 1, 3]),  # attributes
+    (lambda s, c, p: s["gam"] * c["b"] ** 3, [2, 4]),  # items
+    (lambda s, c, p: np.sin(c.a) + p.k, [3]),  # a parameter is not a direction
+    (lambda s, c, p: s.h + (c.b if p.k > 0 else c.a), [0, 4]),  # the branch taken
+])
+def test_gradient_only_in_the_variables_read_is_the_full_complex_step_to_the_bit(fun, reads):
+    spec = flight().freeze()
+    ev = FunctionEvaluator(spec, dict(spec.parameters))
+    X, U = random_points(spec, 7, seed=8)
+    np.testing.assert_array_equal(ev.read_variables(fun, X, U), reads)
+    g, Gz = ev.pointwise_gradient(fun, X, U)
+    g_all, G_all = _all_directions(ev, fun, X, U)
+    assert np.array_equal(g, g_all) and np.array_equal(Gz, G_all)
+    assert not np.any(np.delete(Gz, reads, axis=1))
+
+
+@pytest.mark.parametrize("fun", [
+    lambda s, c, p: sum(s[k] for k in s.keys()) * c.a,  # the whole namespace
+    lambda s, c, p: (s.h if "h" in s else s.V) * c.a,
+    lambda s, c, p: np.ones_like(vars(s)["h"]) * c.a,
+    lambda s, c, p: s.h * c.a if type(s) is Namespace else c.b,  # another value on the probe
+    lambda s, c, p: s.h * c.a if type(s) is Namespace else s.q,  # fails on the probe
+])
+def test_a_function_that_reads_a_namespace_as_a_whole_is_differentiated_in_everything(fun):
+    spec = flight().freeze()
+    ev = FunctionEvaluator(spec, dict(spec.parameters))
+    X, U = random_points(spec, 5, seed=9)
+    np.testing.assert_array_equal(ev.read_variables(fun, X, U), np.arange(5))
+    g, Gz = ev.pointwise_gradient(fun, X, U)
+    g_all, G_all = _all_directions(ev, fun, X, U)
+    assert np.array_equal(g, g_all) and np.array_equal(Gz, G_all)
+
+
+def test_an_unknown_name_still_raises_the_namespace_error():
+    spec = flight().freeze()
+    ev = FunctionEvaluator(spec, dict(spec.parameters))
+    X, U = random_points(spec, 3, seed=10)
+    with pytest.raises(AttributeError, match="no variable named 'q'"):
+        ev.pointwise_gradient(lambda s, c, p: s.q * c.a, X, U)
