@@ -29,6 +29,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from seed_cases import FEASIBLE  # noqa: E402
 
 from problems.rizvi2012.cases import CASES  # noqa: E402
 from problems.rizvi2012.study import solve_case  # noqa: E402
@@ -116,8 +119,7 @@ def report(case, nodes: int) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", nargs="+", default=["WB_inf", "WB_1.5", "WB_1", "WR_inf",
-                                                    "WR_7.5"])
+    ap.add_argument("--cases", nargs="+", default=list(FEASIBLE))
     ap.add_argument("--nodes", type=int, nargs="+", default=[100])
     args = ap.parse_args()
     by_name = {c.name: c for c in CASES}

@@ -26,6 +26,9 @@ from collections import defaultdict
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from seed_cases import FEASIBLE  # noqa: E402
 
 from problems.rizvi2012.cases import CASES  # noqa: E402
 from problems.rizvi2012.study import solve_case  # noqa: E402
@@ -104,8 +107,7 @@ def row(name: str, f: dict) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", nargs="+", default=["WB_inf", "WB_1.5", "WB_1", "WR_inf",
-                                                    "WR_7.5"])
+    ap.add_argument("--cases", nargs="+", default=list(FEASIBLE))
     ap.add_argument("--nodes", type=int, default=100)
     args = ap.parse_args()
     by_name = {c.name: c for c in CASES}
