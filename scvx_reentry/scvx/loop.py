@@ -174,6 +174,12 @@ def _grid_continuation(spec: ProblemSpec, grids: list[Grid], opts: Options, para
                           f"substeps: its solution's defects with them reach {defect:.2g} "
                           f"(scaled)")
                 stage_opts = stage_opts.replace(substeps=opts.substeps)
+                # the finer coarse grids too: where the few substeps let one grid's
+                # optimum exploit their error, the next grid's did as well (the waverider
+                # with the printed drag at N = 200: its 100-node grid took 87 iterations
+                # to another such solution before it was solved again)
+                coarse = coarse.replace(substeps=opts.substeps)
+                coarse_all_points = coarse_all_points.replace(substeps=opts.substeps)
                 continue
             # a coarse grid that imposed fewer path points than its substeps allow
             # (Options.coarse_path_points) and ended INFEASIBLE other than at a

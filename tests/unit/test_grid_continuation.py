@@ -291,6 +291,23 @@ def test_a_coarse_solution_is_checked_with_the_last_grids_substeps(monkeypatch):
     assert again.tf == pytest.approx(sol.tf, rel=1e-6)
 
 
+def test_after_a_coarse_grid_is_solved_again_the_finer_coarse_grids_use_all_substeps(
+        monkeypatch):
+    """Once a coarse grid's solution failed the check with the last grid's substeps, the
+    coarse grids after it start with those substeps instead of failing it again."""
+    import scvx_reentry.scvx.loop as loop_module
+
+    seen = _record_grids(monkeypatch)
+    monkeypatch.setattr(loop_module, "COARSE_DEFECT_MAX", 0.0)
+    sol = sr.solve(brachistochrone("defect-check-three-grids"), nodes=201)
+    assert [(N, S) for N, S, _ in seen] == [(51, 4), (51, 8), (101, 8), (201, 8)]
+    grids = sol.timing["grids"]
+    assert [(g["nodes"], g["substeps"]) for g in grids] == [(51, 4), (51, 8), (101, 8),
+                                                            (201, 8)]
+    assert [g["coarse_defect"] is None for g in grids] == [False, True, True, True]
+    assert sol.status is sr.Status.CONVERGED
+
+
 def test_max_defect_is_that_of_the_reference_with_the_given_substeps():
     """``_Loop.max_defect``: at round-off on a solution converged with 8 substeps, RK4
     error with other numbers of substeps, large for a reference that is no trajectory."""
