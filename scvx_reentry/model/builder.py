@@ -421,7 +421,10 @@ class Model:
         Parameters
         ----------
         fun : callable
-            ``fun(s, c, p) -> array (K,)``, complex-step safe like the dynamics.
+            ``fun(s, c, p) -> array (K,)``, complex-step safe like the dynamics. It is
+            differentiated only in the variables it reads as ``s.name`` or ``s["name"]``
+            (found by one evaluation); one that reads a namespace as a whole
+            (``keys()``, ``in``, ``vars``) is differentiated in every variable.
         upper, lower : float, optional
             At least one must be given.
         scale : float, optional

@@ -174,12 +174,14 @@ class FunctionEvaluator:
         return np.broadcast_to(g.real if np.iscomplexobj(g) else g, (K,)).astype(float)
 
     def read_variables(self, fun: Callable, X: np.ndarray, U: np.ndarray) -> np.ndarray:
-        """Indices into ``[x, u]`` of the variables ``fun(s, c, p)`` reads, sorted: found
-        once per function (and per evaluator, so per parameter values) by one real
-        evaluation at ``X (n, K)``, ``U (m, K)`` with namespaces that record what is read
-        (:class:`_Reads`). All of them when the function reads a namespace as a whole, or
-        fails or gives another value on the recorders than on plain namespaces. A function's derivative in a variable it never reads is
-        zero, so the complex step needs only these directions."""
+        """Indices into ``[x, u]`` of the variables ``fun(s, c, p)`` reads, sorted.
+
+        Found once per function (and per evaluator, so per parameter values) by one real
+        evaluation at ``X (n, K)``, ``U (m, K)`` on namespaces that record what is read
+        (:class:`_Reads`); all of them when the function reads a namespace as a whole,
+        or fails or gives another value on the recorders than on plain namespaces. A
+        function's derivative in a variable it never reads is zero, so the complex step
+        needs only these directions."""
         found = self._directions.get(fun)
         if found is None:
             seen_x, seen_u = set(), set()
@@ -207,29 +209,22 @@ class FunctionEvaluator:
         """``(g, G)``: value (K,) and gradient w.r.t. ``[x, u]`` (K, n+m).
 
         Only the directions of :meth:`read_variables` are evaluated (the rest of ``G`` is
-        zero); each row of the complex evaluation is the same elementwise arithmetic as
-        with all ``n + m`` directions, so the result is the same to the bit (for the
-        reentry limits, 2 directions of 8: 0.18 ms against 0.50 ms for the heat rate at
-        the 693 interior points of N = 100)."""
+        zero). Each row of the complex evaluation is the same elementwise arithmetic as
+        with all ``n + m`` directions, so the result is the same to the bit; the reentry
+        limits need 2 directions of 8 (docs/algorithm.md, section 3)."""
         n, m, K = self.n, self.m, X.shape[-1]
         dirs = self.read_variables(fun, X, U)
-        if dirs.size == n + m:
-            Xc, Uc = self._perturbed(X, U)
-        elif dirs.size == 0:  # reads no variable: a constant
-            return self.pointwise(fun, X, U).copy(), np.zeros((K, n + m))
-        else:
-            d = dirs.size
-            Xc = np.empty((n, d, K), dtype=complex)
-            Xc[...] = X[:, None, :]
-            Uc = np.empty((m, d, K), dtype=complex)
-            Uc[...] = U[:, None, :]
-            rows = np.arange(d)
-            on_x = dirs < n
-            Xc[dirs[on_x], rows[on_x], :] += 1j * COMPLEX_STEP
-            Uc[dirs[~on_x] - n, rows[~on_x], :] += 1j * COMPLEX_STEP
-        g = np.broadcast_to(np.asarray(self._call(fun, Xc, Uc)), (dirs.size, K))
-        if dirs.size == n + m:
-            return g[0].real.copy(), (np.imag(g) / COMPLEX_STEP).T.copy()
+        if dirs.size == 0:  # reads no variable: a constant
+            return self.pointwise(fun, X, U), np.zeros((K, n + m))
+        d = dirs.size
+        Xc = np.empty((n, d, K), dtype=complex)
+        Xc[...] = X[:, None, :]
+        Uc = np.empty((m, d, K), dtype=complex)
+        Uc[...] = U[:, None, :]
+        rows, on_x = np.arange(d), dirs < n
+        Xc[dirs[on_x], rows[on_x], :] += 1j * COMPLEX_STEP
+        Uc[dirs[~on_x] - n, rows[~on_x], :] += 1j * COMPLEX_STEP
+        g = np.broadcast_to(np.asarray(self._call(fun, Xc, Uc)), (d, K))
         G = np.zeros((K, n + m))
         G[:, dirs] = (np.imag(g) / COMPLEX_STEP).T
         return g[0].real.copy(), G
