@@ -217,14 +217,15 @@ class FunctionEvaluator:
         if dirs.size == 0:  # reads no variable: a constant
             return self.pointwise(fun, X, U), np.zeros((K, n + m))
         d = dirs.size
-        Xc = np.empty((n, d, K), dtype=complex)
-        Xc[...] = X[:, None, :]
-        Uc = np.empty((m, d, K), dtype=complex)
-        Uc[...] = U[:, None, :]
-        rows, on_x = np.arange(d), dirs < n
-        Xc[dirs[on_x], rows[on_x], :] += 1j * COMPLEX_STEP
-        Uc[dirs[~on_x] - n, rows[~on_x], :] += 1j * COMPLEX_STEP
-        g = np.broadcast_to(np.asarray(self._call(fun, Xc, Uc)), (d, K))
+        # a complex (d, K) array for each variable read, with + i h in its own row; the
+        # others are never read, so their real values serve
+        Z = [*X, *U]
+        for row, v in enumerate(dirs):
+            z = np.empty((d, K), dtype=complex)
+            z[...] = Z[v]
+            z[row] += 1j * COMPLEX_STEP
+            Z[v] = z
+        g = np.broadcast_to(np.asarray(self._call(fun, Z[:n], Z[n:])), (d, K))
         G = np.zeros((K, n + m))
         G[:, dirs] = (np.imag(g) / COMPLEX_STEP).T
         return g[0].real.copy(), G
