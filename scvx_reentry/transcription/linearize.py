@@ -97,18 +97,26 @@ def linearize(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referen
     nz = spec.n + spec.m
     g = np.zeros((q, N))
     G = np.zeros((q, N, nz))
+    # the nodes and the interior points in one call per constraint (elementwise, so the
+    # values are those of separate calls)
+    XA, UA = X.T, U.T
+    if disc.y_interior is not None and sides:
+        xi, ui = _interior_points(disc, U)
+        XA = np.concatenate([XA, xi.reshape(-1, spec.n).T], axis=1)
+        UA = np.concatenate([UA, ui.reshape(-1, spec.m).T], axis=1)
     cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for i, (j, side) in enumerate(sides):
         pc = spec.path_constraints[j]
         if j not in cache:
-            cache[j] = ev.pointwise_gradient(pc.fun, X.T, U.T)
-        val, grad = cache[j]
+            cache[j] = ev.pointwise_gradient(pc.fun, XA, UA)
+        val, grad = cache[j][0][:N], cache[j][1][:N]
         if side == "upper":
             g[i], G[i] = (val - pc.upper) / pc.scale, grad / pc.scale
         else:
             g[i], G[i] = (pc.lower - val) / pc.scale, -grad / pc.scale
 
-    g_int, G_int = _interior_constraints(spec, ev, disc, U, sides)
+    g_int, G_int = _interior_constraints(spec, disc, sides,
+                                         {j: (v[N:], gr[N:]) for j, (v, gr) in cache.items()})
     obj = spec.objective
     phi, dphi_dx, dphi_dtf = ev.mayer_gradient(X[-1], tf)
     grad_z = np.zeros((N, nz))
@@ -155,18 +163,20 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
                           defect=x_prop - X[1:], fractions=fr, y_interior=None)
     g = np.zeros((q, N))
     g_int = np.zeros((q, K, fr.size))
+    P = fr.size
+    # the nodes and the interior points in one call per constraint (elementwise, so the
+    # values are those of separate calls)
+    XA, UA = X.T, U.T
+    if x_int is not None:
+        ui = _held_controls(U, fr)
+        XA = np.concatenate([XA, x_int.reshape(-1, n).T], axis=1)
+        UA = np.concatenate([UA, ui.reshape(-1, m).T], axis=1)
     values: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}
     for i, (j, side) in enumerate(sides):
         pc = spec.path_constraints[j]
         if j not in values:
-            val = np.asarray(ev.pointwise(pc.fun, X.T, U.T), float)
-            vint = None
-            if x_int is not None:
-                P = fr.size
-                ui = (1.0 - fr)[None, :, None] * U[:-1, None, :] + fr[None, :, None] * U[1:, None, :]
-                vint = np.asarray(ev.pointwise(pc.fun, x_int.reshape(-1, n).T,
-                                               ui.reshape(-1, m).T), float).reshape(K, P)
-            values[j] = (val, vint)
+            v = np.asarray(ev.pointwise(pc.fun, XA, UA), float)
+            values[j] = (v[:N], None if x_int is None else v[N:].reshape(K, P))
         val, vint = values[j]
         sign, limit = (1.0, pc.upper) if side == "upper" else (-1.0, pc.lower)
         g[i] = sign * (val - limit) / pc.scale
@@ -183,19 +193,30 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
                          propagation=prop)
 
 
-def _interior_constraints(spec, ev, disc, U, sides):
+def _held_controls(U: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """First-order-hold controls ``(K, P, m)`` at the fractions ``f (P,)`` of every
+    interval of the node controls ``U (N, m)``."""
+    return (1.0 - f)[None, :, None] * U[:-1, None, :] + f[None, :, None] * U[1:, None, :]
+
+
+def _interior_points(disc: Discretization, U: np.ndarray):
+    """States ``(K, P, n)`` and controls ``(K, P, m)`` at the interior points of every
+    interval."""
+    return disc.y_interior[:, :, :, 0], _held_controls(U, disc.fractions)
+
+
+def _interior_constraints(spec, disc, sides, values):
     """Path-constraint sides at the interior points: values (q, K, P), gradients
-    (q, K, P, d) w.r.t. ``w_k``; empty arrays when there are none."""
+    (q, K, P, d) w.r.t. ``w_k``, from ``values[j] = (value (K P,), gradient (K P, n+m))``
+    of constraint ``j`` at the points; empty arrays when there are none."""
     n, m = spec.n, spec.m
     d = n + 2 * m + 1
-    K = U.shape[0] - 1
+    K = disc.x_prop.shape[0]
     if disc.y_interior is None or not sides:
         return np.zeros((len(sides), K, 0)), np.zeros((len(sides), K, 0, d))
     f = disc.fractions  # (P,)
     P = f.size
-    xi = disc.y_interior[:, :, :, 0]  # (K, P, n)
     Psi = disc.y_interior[:, :, :, 1:].reshape(K * P, n, d)
-    ui = (1.0 - f)[None, :, None] * U[:-1, None, :] + f[None, :, None] * U[1:, None, :]
     fr = np.broadcast_to(f[None, :], (K, P)).reshape(-1)
     g_int = np.zeros((len(sides), K, P))
     G_int = np.zeros((len(sides), K, P, d))
@@ -203,7 +224,7 @@ def _interior_constraints(spec, ev, disc, U, sides):
     for i, (j, side) in enumerate(sides):
         pc = spec.path_constraints[j]
         if j not in cache:
-            val, grad = ev.pointwise_gradient(pc.fun, xi.reshape(-1, n).T, ui.reshape(-1, m).T)
+            val, grad = values[j]
             Gw = np.einsum("ai,aij->aj", grad[:, :n], Psi)
             Gw[:, n:n + m] += (1.0 - fr)[:, None] * grad[:, n:]
             Gw[:, n + m:n + 2 * m] += fr[:, None] * grad[:, n:]
