@@ -211,21 +211,35 @@ class FunctionEvaluator:
         Only the directions of :meth:`read_variables` are evaluated (the rest of ``G`` is
         zero). Each row of the complex evaluation is the same elementwise arithmetic as
         with all ``n + m`` directions, so the result is the same to the bit; the reentry
-        limits need 2 directions of 8 (docs/algorithm.md, section 3)."""
+        limits need 2 directions of 8 (docs/algorithm.md, section 3). The evaluation
+        records what it reads too: a function that reads another variable this time (a
+        branch on the data) is evaluated again in every direction, and is from then on."""
         n, m, K = self.n, self.m, X.shape[-1]
         dirs = self.read_variables(fun, X, U)
         if dirs.size == 0:  # reads no variable: a constant
             return self.pointwise(fun, X, U), np.zeros((K, n + m))
         d = dirs.size
         # a complex (d, K) array for each variable read, with + i h in its own row; the
-        # others are never read, so their real values serve
+        # others are not read (checked below), so their real values serve
         Z = [*X, *U]
         for row, v in enumerate(dirs):
             z = np.empty((d, K), dtype=complex)
             z[...] = Z[v]
             z[row] += 1j * COMPLEX_STEP
             Z[v] = z
-        g = np.broadcast_to(np.asarray(self._call(fun, Z[:n], Z[n:])), (d, K))
+        if d == n + m:
+            out = self._call(fun, Z[:n], Z[n:])
+        else:
+            names_x, names_u = self._names
+            seen_x, seen_u = set(), set()
+            with np.errstate(all="ignore"):
+                out = fun(_Reads(dict(zip(names_x, Z[:n])), seen_x),
+                          _Reads(dict(zip(names_u, Z[n:])), seen_u), self._p)
+            if not (seen_x <= {names_x[i] for i in dirs if i < n}
+                    and seen_u <= {names_u[i - n] for i in dirs if i >= n}):
+                self._directions[fun] = np.arange(n + m)
+                return self.pointwise_gradient(fun, X, U)
+        g = np.broadcast_to(np.asarray(out), (d, K))
         G = np.zeros((K, n + m))
         G[:, dirs] = (np.imag(g) / COMPLEX_STEP).T
         return g[0].real.copy(), G

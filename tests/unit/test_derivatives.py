@@ -313,3 +313,25 @@ def test_an_unknown_name_still_raises_the_namespace_error():
     X, U = random_points(spec, 3, seed=10)
     with pytest.raises(AttributeError, match="no variable named 'q'"):
         ev.pointwise_gradient(lambda s, c, p: s.q * c.a, X, U)
+
+
+def test_a_variable_read_only_on_other_data_gets_its_derivative():
+    """A branch on the data can make a function read a variable the first evaluation did
+    not: that evaluation is done again in every direction, and so are the later ones."""
+    spec = flight().freeze()
+    ev = FunctionEvaluator(spec, dict(spec.parameters))
+    X, U = random_points(spec, 4, seed=11)  # h in (5, 45)
+
+    def fun(s, c, p):
+        return 2.0 * s.h if np.all(s.h.real < 46.0) else 2.0 * s.h + 3.0 * s.V
+
+    g, Gz = ev.pointwise_gradient(fun, X, U)
+    np.testing.assert_array_equal(ev.read_variables(fun, X, U), [0])
+    np.testing.assert_array_equal(Gz[:, 0], 2.0)
+    np.testing.assert_array_equal(Gz[:, 1], 0.0)
+    X2 = X.copy()
+    X2[0, 0] = 48.0
+    g2, G2 = ev.pointwise_gradient(fun, X2, U)
+    np.testing.assert_array_equal(G2[:, 1], 3.0)  # the derivative in V, read this time
+    np.testing.assert_array_equal(ev.read_variables(fun, X2, U), np.arange(5))
+    np.testing.assert_allclose(g2, 2.0 * X2[0] + 3.0 * X2[1], rtol=1e-15)
