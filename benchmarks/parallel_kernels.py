@@ -113,8 +113,6 @@ def main() -> None:
     c = _constants(case)
     tau100 = Grid.clustered(100, GRID_CLUSTERING).tau
     serial, parallel = modules()
-    print(f"numba {numba.__version__}: {numba.get_num_threads()} threads, "
-          f"threading layer {numba.threading_layer() if _touch(parallel, c) else '?'}\n")
     print("| N | substeps | propagation, serial / threads [ms] | sensitivities, serial / "
           "threads [ms] | results |")
     print("|---:|---:|---:|---:|---|")
@@ -129,21 +127,14 @@ def main() -> None:
         print(f"| {N} | {S} | {r['propagate'][0]:.3f} / {r['propagate'][1]:.3f} | "
               f"{r['sensitivities'][0]:.3f} / {r['sensitivities'][1]:.3f} | "
               f"{'identical to the bit' if r['identical'] else 'DIFFERENT'} |", flush=True)
+    print(f"\nnumba {numba.__version__}: {numba.get_num_threads()} threads, threading layer "
+          f"{numba.threading_layer()}")
 
 
 def _constants(case):
     from problems.rizvi2012.study import model_of
 
     return model_of(case)[0].freeze().dynamics_kernel[1]
-
-
-def _touch(parallel, c) -> bool:
-    """Run the parallel propagation once on a tiny grid, so numba picks its threading
-    layer."""
-    tau = np.linspace(0.0, 1.0, 3)
-    X = np.tile([6.5e6, 0.0, 0.0, 4000.0, -0.1, 0.5], (3, 1))
-    parallel["_propagate"](X, np.zeros((3, 2)), tau, 100.0, 1, c)
-    return True
 
 
 if __name__ == "__main__":

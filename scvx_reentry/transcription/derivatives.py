@@ -77,6 +77,9 @@ class FunctionEvaluator:
         self._propagator = self._discretizer = None
         self._kernel_checked = False  # against f at this evaluator's parameter values
         self._directions: dict = {}  # scalar function -> indices in [x, u] it reads
+        # position in [x, u] of each state's and each control's name
+        self._position = ({name: i for i, name in enumerate(spec.state_names)},
+                          {name: spec.n + i for i, name in enumerate(spec.control_names)})
 
     @property
     def kernel_propagator(self):
@@ -184,26 +187,32 @@ class FunctionEvaluator:
         needs only these directions."""
         found = self._directions.get(fun)
         if found is None:
-            seen_x, seen_u = set(), set()
-            names_x, names_u = self._names
             try:
-                with np.errstate(all="ignore"):
-                    probe = fun(_Reads(dict(zip(names_x, X)), seen_x),
-                                _Reads(dict(zip(names_u, U)), seen_u), self._p)
+                probe, read = self._call_reading(fun, X, U)
                 # a function that computes something else on the recorders is not read
                 # correctly by them
                 same = np.array_equal(np.asarray(probe), np.asarray(self._call(fun, X, U)),
                                       equal_nan=True)
             except Exception:  # it failed on them: differentiate in everything
                 same = False
-            if not same or None in seen_x or None in seen_u:
-                found = np.arange(self.n + self.m)
-            else:
-                found = np.array([i for i, name in enumerate(names_x) if name in seen_x]
-                                 + [self.n + i for i, name in enumerate(names_u)
-                                    if name in seen_u], dtype=int)
+            found = (np.array(sorted(read), dtype=int) if same and read is not None
+                     else np.arange(self.n + self.m))
             self._directions[fun] = found
         return found
+
+    def _call_reading(self, fun: Callable, X, U):
+        """``(fun(s, c, p), read)`` on namespaces that record what ``fun`` reads: ``read``
+        the set of positions in ``[x, u]`` of the names read, None if it read a
+        namespace as a whole."""
+        seen_x, seen_u = set(), set()
+        names_x, names_u = self._names
+        with np.errstate(all="ignore"):
+            out = fun(_Reads(dict(zip(names_x, X)), seen_x),
+                      _Reads(dict(zip(names_u, U)), seen_u), self._p)
+        if None in seen_x or None in seen_u:
+            return out, None
+        at_x, at_u = self._position
+        return out, {at_x[k] for k in seen_x} | {at_u[k] for k in seen_u}
 
     def pointwise_gradient(self, fun: Callable, X: np.ndarray, U: np.ndarray):
         """``(g, G)``: value (K,) and gradient w.r.t. ``[x, u]`` (K, n+m).
@@ -230,13 +239,8 @@ class FunctionEvaluator:
         if d == n + m:
             out = self._call(fun, Z[:n], Z[n:])
         else:
-            names_x, names_u = self._names
-            seen_x, seen_u = set(), set()
-            with np.errstate(all="ignore"):
-                out = fun(_Reads(dict(zip(names_x, Z[:n])), seen_x),
-                          _Reads(dict(zip(names_u, Z[n:])), seen_u), self._p)
-            if not (seen_x <= {names_x[i] for i in dirs if i < n}
-                    and seen_u <= {names_u[i - n] for i in dirs if i >= n}):
+            out, read = self._call_reading(fun, Z[:n], Z[n:])
+            if read is None or not read <= set(dirs.tolist()):
                 self._directions[fun] = np.arange(n + m)
                 return self.pointwise_gradient(fun, X, U)
         g = np.broadcast_to(np.asarray(out), (d, K))

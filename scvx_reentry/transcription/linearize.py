@@ -97,13 +97,8 @@ def linearize(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referen
     nz = spec.n + spec.m
     g = np.zeros((q, N))
     G = np.zeros((q, N, nz))
-    # the nodes and the interior points in one call per constraint (elementwise, so the
-    # values are those of separate calls)
-    XA, UA = X.T, U.T
-    if disc.y_interior is not None and sides:
-        xi, ui = _interior_points(disc, U)
-        XA = np.concatenate([XA, xi.reshape(-1, spec.n).T], axis=1)
-        UA = np.concatenate([UA, ui.reshape(-1, spec.m).T], axis=1)
+    XA, UA = _all_points(X, U, None if disc.y_interior is None or not sides
+                         else disc.y_interior[:, :, :, 0], disc.fractions)
     cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     for i, (j, side) in enumerate(sides):
         pc = spec.path_constraints[j]
@@ -148,7 +143,7 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
     ``cost_grad_tf``) are None.
     """
     X, U, tf = ref.X, ref.U, float(ref.tf)
-    N, n, m = grid.N, spec.n, spec.m
+    N = grid.N
     K = N - 1
     sides = constraint_sides(spec)
     q = len(sides)
@@ -164,13 +159,7 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
     g = np.zeros((q, N))
     g_int = np.zeros((q, K, fr.size))
     P = fr.size
-    # the nodes and the interior points in one call per constraint (elementwise, so the
-    # values are those of separate calls)
-    XA, UA = X.T, U.T
-    if x_int is not None:
-        ui = _held_controls(U, fr)
-        XA = np.concatenate([XA, x_int.reshape(-1, n).T], axis=1)
-        UA = np.concatenate([UA, ui.reshape(-1, m).T], axis=1)
+    XA, UA = _all_points(X, U, x_int, fr)
     values: dict[int, tuple[np.ndarray, np.ndarray | None]] = {}
     for i, (j, side) in enumerate(sides):
         pc = spec.path_constraints[j]
@@ -193,16 +182,18 @@ def evaluate(spec: ProblemSpec, ev: FunctionEvaluator, grid: Grid, ref: Referenc
                          propagation=prop)
 
 
-def _held_controls(U: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """First-order-hold controls ``(K, P, m)`` at the fractions ``f (P,)`` of every
-    interval of the node controls ``U (N, m)``."""
-    return (1.0 - f)[None, :, None] * U[:-1, None, :] + f[None, :, None] * U[1:, None, :]
-
-
-def _interior_points(disc: Discretization, U: np.ndarray):
-    """States ``(K, P, n)`` and controls ``(K, P, m)`` at the interior points of every
-    interval."""
-    return disc.y_interior[:, :, :, 0], _held_controls(U, disc.fractions)
+def _all_points(X: np.ndarray, U: np.ndarray, x_int: np.ndarray | None, f: np.ndarray):
+    """States ``(n, N + K P)`` and controls ``(m, N + K P)`` at the nodes ``X (N, n)``,
+    ``U (N, m)`` and then at the interior points (states ``x_int (K, P, n)``, at the
+    fractions ``f (P,)`` of every interval, with first-order-hold controls), so that a path
+    constraint is evaluated at all of them in one call (it is elementwise: the values are
+    those of separate calls); the nodes only when ``x_int`` is None."""
+    if x_int is None:
+        return X.T, U.T
+    n, m = X.shape[1], U.shape[1]
+    ui = (1.0 - f)[None, :, None] * U[:-1, None, :] + f[None, :, None] * U[1:, None, :]
+    return (np.concatenate([X.T, x_int.reshape(-1, n).T], axis=1),
+            np.concatenate([U.T, ui.reshape(-1, m).T], axis=1))
 
 
 def _interior_constraints(spec, disc, sides, values):
