@@ -13,10 +13,11 @@ from ..transcription.linearize import Linearization, Reference
 from ..transcription.scaling import Scaling
 from .options import Options
 
-__all__ = ["feasibility_report", "nonfinite_location"]
+__all__ = ["feasibility_report", "nonfinite_location", "nodes_text"]
 
 
-def _nodes_text(nodes: np.ndarray, times: np.ndarray) -> str:
+def nodes_text(nodes: np.ndarray, times: np.ndarray) -> str:
+    """``"node 3 (t=12.5 s), ..."``, or the first and last of more than four nodes."""
     if nodes.size <= 4:
         return ", ".join(f"node {k} (t={t:.4g} s)" for k, t in zip(nodes, times))
     return (f"{nodes.size} nodes from {nodes[0]} (t={times[0]:.4g} s) to {nodes[-1]} "
@@ -46,7 +47,7 @@ def feasibility_report(spec: ProblemSpec, sc: Scaling, grid: Grid, ref: Referenc
                 max=worst * v.scale, nodes=(bad + 1).tolist(), times=t[bad + 1].tolist(),
                 summary=(f"dynamics of {v.name}: virtual control/defect up to "
                          f"{worst * v.scale:.3g} {v.units} on intervals ending at "
-                         f"{_nodes_text(bad + 1, t[bad + 1])}")))
+                         f"{nodes_text(bad + 1, t[bad + 1])}")))
     s = res.s if res is not None else np.zeros((grid.N, len(sides)))
     P = lin.g_int.shape[2] if lin.g_int is not None else 0
     s_int = res.s_int if res is not None and res.s_int is not None else np.zeros((K, 0))
@@ -65,10 +66,10 @@ def feasibility_report(spec: ProblemSpec, sc: Scaling, grid: Grid, ref: Referenc
             limit = pc.upper if side == "upper" else pc.lower
             where = []
             if bad.size:
-                where.append(_nodes_text(bad, t[bad]))
+                where.append(nodes_text(bad, t[bad]))
             if bad_int.size:
                 where.append(f"inside {bad_int.size} intervals starting at "
-                             + _nodes_text(bad_int, t[bad_int]))
+                             + nodes_text(bad_int, t[bad_int]))
             entries.append(dict(
                 constraint=pc.name, kind="path", side=side, scaled=worst, max=worst * pc.scale,
                 nodes=bad.tolist(), times=t[bad].tolist(), intervals=bad_int.tolist(),
@@ -88,7 +89,7 @@ def feasibility_report(spec: ProblemSpec, sc: Scaling, grid: Grid, ref: Referenc
                     constraint=pc.name, kind="active", side=side, scaled=0.0, max=0.0,
                     nodes=act.tolist(), times=t[act].tolist(),
                     summary=(f"path constraint {pc.name} at its {side} limit {limit:.6g} "
-                             f"{pc.units} at {_nodes_text(act, t[act])}")))
+                             f"{pc.units} at {nodes_text(act, t[act])}")))
     return entries
 
 

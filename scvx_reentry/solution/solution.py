@@ -124,6 +124,62 @@ class Solution:
 
         return verify_solution(self, rtol=rtol, points_per_interval=points_per_interval)
 
+    def active_bounds(self, tol: float = 1e-6) -> list[dict]:
+        """The declared bounds of the variables that this trajectory reaches.
+
+        A bound that a solution sits on shapes it as much as a path constraint does, and
+        is easy to miss when it was meant only as the model's domain (the Space Shuttle
+        of ``problems/shuttle.py`` once ended on a longitude bound the library declared).
+        A state's fixed initial or final value is a boundary condition, not a bound: those
+        nodes are left out.
+
+        Parameters
+        ----------
+        tol : float
+            A variable is at a bound within ``tol`` times its scale.
+
+        Returns
+        -------
+        list of dict
+            One entry per variable and side: ``name``, ``kind`` ("state", "control" or
+            "final time"), ``side`` ("lower" or "upper"), ``bound`` (physical units),
+            ``nodes`` (indices), ``times`` (s) and ``summary`` (text).
+        """
+        if self.spec is None:
+            from ..errors import ModelError
+
+            raise ModelError("active_bounds() needs the model: load the file with "
+                             "Solution.load(path, model=...)")
+        from ..scvx.diagnostics import nodes_text
+
+        out = []
+        t = self.t
+        for kind, values, specs in (("state", self.X, self.spec.states),
+                                    ("control", self.U, self.spec.controls)):
+            for i, v in enumerate(specs):
+                free = np.ones(self.N, bool)
+                if kind == "state":
+                    free[0] = v.initial.kind != "fixed"
+                    free[-1] = v.final.kind != "fixed"
+                for side, bound in (("lower", v.lower), ("upper", v.upper)):
+                    if not np.isfinite(bound):
+                        continue
+                    at = np.flatnonzero(free & (np.abs(values[:, i] - bound) <= tol * v.scale))
+                    if at.size:
+                        out.append(dict(
+                            name=v.name, kind=kind, side=side, bound=float(bound),
+                            nodes=at.tolist(), times=t[at].tolist(),
+                            summary=(f"{kind} {v.name} at its {side} bound {bound:.6g} "
+                                     f"{v.units} at {nodes_text(at, t[at])}")))
+        ft = self.spec.final_time
+        if not ft.fixed:
+            for side, bound in (("lower", ft.lower), ("upper", ft.upper)):
+                if abs(self.tf - bound) <= tol * ft.scale:
+                    out.append(dict(name="tf", kind="final time", side=side, bound=float(bound),
+                                    nodes=[self.N - 1], times=[self.tf],
+                                    summary=f"final time at its {side} bound {bound:.6g} s"))
+        return out
+
     def history_table(self) -> str:
         """The iteration table as printed in verbose mode."""
         from .history import format_header, format_row
@@ -136,6 +192,9 @@ class Solution:
                  f"{self.iterations} iterations, {self.timing.get('total_s', 0.0):.2f} s"]
         for e in self.report:
             lines.append("  " + e["summary"])
+        if self.spec is not None:
+            for e in self.active_bounds():
+                lines.append("  " + e["summary"])
         return "\n".join(lines)
 
     # --- persistence ---------------------------------------------------------------------
