@@ -58,13 +58,22 @@ def add_point_mass_3dof(model: Model, vehicle: Vehicle, *, entry: EntryCondition
                         terminal: TerminalConditions, atmosphere=EARTH_EXPONENTIAL,
                         gravity=EARTH_GRAVITY, h_max: float = 200e3, h_scale: float = 20e3,
                         alpha_bounds=(-10 * DEG, 50 * DEG),
-                        sigma_bounds=(-90 * DEG, 90 * DEG)) -> dict:
+                        sigma_bounds=(-90 * DEG, 90 * DEG),
+                        longitude_bounds=(-2 * np.pi, 2 * np.pi),
+                        latitude_bounds=(-89 * DEG, 89 * DEG)) -> dict:
     """Declare the states ``r, theta, phi, V, gamma, psi``, controls ``alpha, sigma`` and the
     dynamics of :func:`~scvx_reentry.physics.point_mass_3dof` on ``model``.
 
     Scales: ``r`` maps ``[R, R + h_scale]`` to [0, 1] (a few density scale heights, so the
     trust region is uniform in how nonlinear the atmosphere is), speeds are in units of
     the entry speed, angles in radians (order one already).
+
+    The bounds of the longitude and the latitude are the model's domain, not design
+    limits: their defaults (two turns of longitude; the latitudes off the poles, where the
+    equations are singular) bind no entry flight, and :meth:`Solution.active_bounds`
+    reports any bound a solution reaches. (Both were once fixed at [-1, 1.5] rad: the
+    Space Shuttle's heat-limited flight of ``problems/shuttle`` then ended on the
+    longitude bound, 86 deg, at 2137 s instead of its optimum's 2199 s.)
 
     Returns
     -------
@@ -75,8 +84,8 @@ def add_point_mass_3dof(model: Model, vehicle: Vehicle, *, entry: EntryCondition
     sym = {}
     sym["r"] = model.state("r", bounds=(R, R + h_max), initial=R + entry.h, scale=(R, R + h_scale), units="m",
                 final=None if terminal.h is None else R + terminal.h)
-    sym["theta"] = model.state("theta", bounds=(-1.0, 1.5), initial=entry.theta, scale=1.0, units="rad")
-    sym["phi"] = model.state("phi", bounds=(-1.0, 1.5), initial=entry.phi, scale=1.0, units="rad")
+    sym["theta"] = model.state("theta", bounds=longitude_bounds, initial=entry.theta, scale=1.0, units="rad")
+    sym["phi"] = model.state("phi", bounds=latitude_bounds, initial=entry.phi, scale=1.0, units="rad")
     sym["V"] = model.state("V", bounds=(10.0, 2.0 * entry.V), initial=entry.V, final=terminal.V,
                 scale=entry.V, units="m/s")
     sym["gamma"] = model.state("gamma", bounds=(-89 * DEG, 89 * DEG), initial=entry.gamma,
@@ -107,6 +116,8 @@ def reentry_model(vehicle: Vehicle, *, heat_rate_limit: float | None = None,
                   tf_bounds=(50.0, 4000.0), tf_guess: float = 800.0, objective="crossrange",
                   atmosphere=EARTH_EXPONENTIAL, gravity=EARTH_GRAVITY,
                   heating=STAGNATION_HEATING, objective_scale: float = 0.1,
+                  longitude_bounds=(-2 * np.pi, 2 * np.pi),
+                  latitude_bounds=(-89 * DEG, 89 * DEG),
                   name: str | None = None) -> Model:
     """Maximum-crossrange (or -downrange) lifting reentry with q and heat-rate limits.
 
@@ -126,11 +137,16 @@ def reentry_model(vehicle: Vehicle, *, heat_rate_limit: float | None = None,
     objective_scale : float
         Reference magnitude of the objective (rad); 0.1 rad is 638 km of range, the order
         of the seed study's answers, so the scaled cost and its multipliers are order one.
+    longitude_bounds, latitude_bounds : (float, float)
+        Domain of the longitude ``theta`` and the latitude ``phi`` (rad), as in
+        :func:`add_point_mass_3dof`.
     """
     R = gravity.radius
     m = Model(name or f"reentry-{vehicle.name}")
     sym = add_point_mass_3dof(m, vehicle, entry=entry, terminal=terminal,
-                              atmosphere=atmosphere, gravity=gravity)
+                              atmosphere=atmosphere, gravity=gravity,
+                              longitude_bounds=longitude_bounds,
+                              latitude_bounds=latitude_bounds)
     m.final_time(bounds=tf_bounds, guess=tf_guess, scale=tf_bounds[1])
     V_scale = entry.V
     if q_limit is not None:

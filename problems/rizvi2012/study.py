@@ -17,12 +17,21 @@ __all__ = ["solve_case", "summarize", "case_inputs", "STUDY_OPTIONS"]
 STUDY_OPTIONS = Options()
 
 
+# The study's domain of the longitude and the latitude (rad): the one the library declared
+# before its defaults were widened. No case comes near it (the largest ranges are 0.3 rad:
+# `Solution.active_bounds()` is empty for every case), but the bounds are rows of every
+# subproblem, and the documented iteration histories were computed with these.
+GROUND_TRACK_BOUNDS = (-1.0, 1.5)
+
+
 def model_of(case: Case):
     """The declared model of a case and its vehicle, ``(model, vehicle)``, without the
     initial guess (whose forward simulation takes about 60 ms)."""
     veh = physics.vehicle(case.vehicle, drag=case.drag)
     lim = None if case.heat_limit_MW is None else case.heat_limit_MW * 1e6
-    return reentry.reentry_model(veh, heat_rate_limit=lim, name=f"rizvi2012-{case.name}"), veh
+    return reentry.reentry_model(veh, heat_rate_limit=lim, name=f"rizvi2012-{case.name}",
+                                 longitude_bounds=GROUND_TRACK_BOUNDS,
+                                 latitude_bounds=GROUND_TRACK_BOUNDS), veh
 
 
 def build(case: Case):

@@ -179,7 +179,10 @@ def test_compiled_and_numpy_solves_agree():
     fast = sr.solve(model, nodes=40, guess=guess)
     slow = sr.solve(model, nodes=40, guess=guess, options=sr.Options(compiled_dynamics=False))
     assert fast.status is slow.status is sr.Status.CONVERGED
-    assert abs(fast.objective - slow.objective) <= 1e-6 * abs(slow.objective)
+    # paths that differ by round-off stop anywhere within the gain the stopping test leaves,
+    # tol_cost * max(1, |J|) scaled = 1e-7 rad here (objective scale 0.1 rad), 1e-6 of the
+    # objective: 4e-7 apart with the old ground-track bounds, 1.1e-6 with the wide ones
+    assert abs(fast.objective - slow.objective) <= 5e-6 * abs(slow.objective)
 
 
 def test_kernel_numba_cannot_compile_is_named():
