@@ -1,0 +1,92 @@
+"""The Space Shuttle's maximum-crossrange reentry against Betts (2010).
+
+Reference: J. T. Betts, Practical Methods for Optimal Control and Estimation Using
+Nonlinear Programming, 2nd ed., SIAM 2010, section 6.1; the values (``problems.shuttle.
+BETTS``) are those dymos checks its solutions against, to 1 %. Each solve takes about a
+second at N = 100.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import scvx_reentry as sr
+from problems import shuttle
+from scvx_reentry import reentry
+from problems.shuttle import BETTS, HEAT_LIMIT, shuttle_guess, shuttle_model
+
+DEG = np.pi / 180.0
+
+
+@pytest.fixture(scope="module", params=[None, HEAT_LIMIT], ids=["no-limit", "q70"])
+def solved(request):
+    limit = request.param
+    return limit, sr.solve(shuttle_model(limit), nodes=100, guess=shuttle_guess())
+
+
+def test_matches_betts(solved):
+    limit, sol = solved
+    assert sol.status is sr.Status.CONVERGED, sol.message
+    ref = BETTS[limit]
+    # Betts's values are given to 6 figures from a finer collocation; on 100 nodes our
+    # FOH + RK4 transcription is within 0.01 % of both (0.05 % on 50 nodes with the limit)
+    assert sol["phi"][-1] / DEG == pytest.approx(ref["latitude_deg"], rel=2e-4)
+    assert sol.tf == pytest.approx(ref["tf_s"], rel=2e-4)
+
+
+def test_reintegrated_trajectory_meets_the_conditions(solved):
+    limit, sol = solved
+    ver = sol.verify()
+    assert ver.success
+    # the re-integrated final altitude within 1 m of 24.4 km, speed within 0.01 m/s
+    assert abs(ver.terminal_errors["r"]) < 1.0
+    assert abs(ver.terminal_errors["V"]) < 1e-2
+    if limit is not None:
+        # imposed at the nodes and every RK4 substep: between them q exceeds 70 by at most
+        # 1e-4 of the limit on the dense re-integrated grid
+        assert ver.path["heat_rate"]["max"] < HEAT_LIMIT * (1 + 1e-4)
+        q = shuttle.heat_rate(sol["alpha"], sol["r"] - shuttle.GRAVITY.radius, sol["V"])
+        assert q.max() == pytest.approx(HEAT_LIMIT, rel=1e-6)  # the limit is active
+
+
+def test_no_declared_bound_shapes_the_solution(solved):
+    limit, sol = solved
+    assert sol.active_bounds() == []
+    if limit is not None:
+        # past the longitude bound of 1.5 rad that the library once declared (next test)
+        assert sol["theta"][-1] > 1.5
+
+
+def test_the_old_longitude_bound_is_reported_where_it_binds():
+    m = sr.Model("shuttle-bounded")
+    sym = reentry.add_point_mass_3dof(
+        m, shuttle.VEHICLE, entry=shuttle.ENTRY, terminal=shuttle.TERMINAL,
+        atmosphere=shuttle.ATMOSPHERE, gravity=shuttle.GRAVITY,
+        alpha_bounds=(-90 * DEG, 90 * DEG), sigma_bounds=(-89 * DEG, 1 * DEG),
+        longitude_bounds=(-1.0, 1.5))
+    m.final_time(bounds=(500.0, 4000.0), guess=2000.0, scale=4000.0)
+    R = shuttle.GRAVITY.radius
+    m.path_constraint("heat_rate", lambda s, c, p: shuttle.heat_rate(c.alpha, s.r - R, s.V),
+                      upper=HEAT_LIMIT, scale=HEAT_LIMIT)
+    m.maximize(sym["phi"], scale=0.5)
+    sol = sr.solve(m, nodes=50, guess=shuttle_guess())
+    assert sol.status is sr.Status.CONVERGED, sol.message
+    bounds = sol.active_bounds()
+    assert [(e["name"], e["side"]) for e in bounds] == [("theta", "upper")]
+    assert bounds[0]["nodes"][-1] == sol.N - 1 and bounds[0]["bound"] == 1.5
+    assert "state theta at its upper bound 1.5 rad" in sol.summary()
+    assert sol.tf < BETTS[HEAT_LIMIT]["tf_s"] - 30.0  # cut short by the bound
+
+
+def test_make_docs_writes_the_page_and_the_figure(tmp_path):
+    from problems.shuttle import make_docs
+
+    records = make_docs.run([50], limits=(None,))
+    make_docs.write_figure(records, tmp_path / make_docs.FIGURE, 50)
+    page = make_docs.write_page(records, tmp_path, "python -m problems.shuttle.make_docs",
+                                "2026-12-18 00:00 UTC", 1.0, "abc1234", 50)
+    text = page.read_text()
+    assert "| no heat limit | 50 | CONVERGED |" in text
+    assert "| no heat limit | 34.1412 | 2008.59 |" in text  # Betts's row
+    assert (tmp_path / make_docs.FIGURE).stat().st_size > 10_000
