@@ -178,7 +178,10 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
             "checks the SI conversion of `problems/shuttle`; the median of 3 solves, each "
             "building its CasADi graph and `nlpsol` object, with the time in the IPOPT call "
             "alone in parentheses), from the same initial guess; "
-            "`benchmarks/shuttle_peer.py`, run as part of this page.", "",
+            "`benchmarks/shuttle_peer.py`, run as part of this page. scvx_reentry's time is "
+            "its whole solve with its compiled subproblems cached; the like-for-like "
+            "comparison for a user who builds the CasADi problem once and solves it many "
+            "times is the IPOPT call alone.", "",
             "| case | solver | status | iterations | solve [s] | final latitude [deg] | gap "
             "to Betts | t_f [s] | gap |",
             "|---|---|---|---:|---:|---:|---:|---:|---:|", *peer]
