@@ -1,12 +1,14 @@
 """Regenerate docs/shuttle.md and docs/figures/shuttle/trajectory.png.
 
     python -m problems.shuttle.make_docs [--nodes 50 100 200] [--out docs] [--peer]
+                                         [--guesses 10] [--seed 1]
 
 Solves the Space Shuttle's maximum-crossrange reentry (``problems.shuttle``) without and
 with Betts's heat-rate limit, on each grid, from ``shuttle_guess()`` with the library's
 default options, re-integrates every solution (``Solution.verify``), and writes the page:
 every number on it comes from this run or from Betts (2010), ``problems.shuttle.BETTS``,
-labelled as such. With ``--peer`` (the ``bench`` extra) the page also compares both cases
+labelled as such. It also solves both cases at N = 100 from ``--guesses`` random
+constant-control guesses (seeded). With ``--peer`` (the ``bench`` extra) the page also compares both cases
 at N = 100 with an NLP peer, CasADi + IPOPT (``benchmarks/shuttle_peer.py``).
 """
 
@@ -22,12 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from scvx_reentry import solve
+from scvx_reentry import reentry, solve
 
 from ..rizvi2012.make_docs import _git, _versions
-from . import BETTS, GRAVITY, HEAT_LIMIT, heat_rate, shuttle_guess, shuttle_model
+from . import (ATMOSPHERE, BETTS, ENTRY, GRAVITY, HEAT_LIMIT, TERMINAL, VEHICLE, heat_rate,
+               shuttle_guess, shuttle_model)
 
-__all__ = ["main", "run", "write_page"]
+__all__ = ["main", "run", "guess_runs", "peer_rows", "write_page"]
 
 DEG = np.pi / 180.0
 FT = 0.3048
@@ -48,6 +51,54 @@ def run(nodes, limits=CASES) -> list[dict]:
             out.append(dict(limit=limit, nodes=N, sol=sol, verification=sol.verify(),
                             wall_s=wall))
     return out
+
+
+def guess_runs(count: int, seed: int, limits=CASES, nodes: int = 100) -> list[dict]:
+    """Both cases from ``count`` constant-control guesses (``reentry.constant_control_guess``
+    at an angle of attack uniform in [5, 40] deg and a bank uniform in [-85, -5] deg, drawn
+    with ``numpy.random.default_rng(seed)``, the same for both cases): one record each."""
+    rng = np.random.default_rng(seed)
+    angles = [(rng.uniform(5.0, 40.0), rng.uniform(-85.0, -5.0)) for _ in range(count)]
+    out = []
+    for limit in limits:
+        model = shuttle_model(limit)
+        for alpha, sigma in angles:
+            guess = reentry.constant_control_guess(
+                VEHICLE, alpha=alpha * DEG, sigma=sigma * DEG, entry=ENTRY, terminal=TERMINAL,
+                atmosphere=ATMOSPHERE, gravity=GRAVITY)
+            sol = solve(model, nodes=nodes, guess=guess)
+            out.append(dict(limit=limit, alpha_deg=alpha, sigma_deg=sigma, sol=sol))
+    return out
+
+
+def _guess_lines(runs: list[dict], seed: int) -> list[str]:
+    lines = []
+    for limit in CASES:
+        rs = [r for r in runs if r["limit"] == limit]
+        if not rs:
+            continue
+        ref = BETTS[limit]
+        gaps = [float(r["sol"]["phi"][-1]) / DEG / ref["latitude_deg"] - 1 for r in rs]
+        ok = [r["sol"].status.name == "CONVERGED" for r in rs]
+        close = sum(o and abs(g) <= 1e-3 for o, g in zip(ok, gaps))
+        its = sorted(r["sol"].iterations for r in rs)
+        lines += ["", f"**{_label(limit)}**: {sum(ok)} of {len(rs)} CONVERGED, {close} within "
+                  f"0.1 % of Betts's final latitude; iterations {its[0]}-{its[-1]} (median "
+                  f"{its[len(its) // 2]}).", "",
+                  "| guess: alpha, bank [deg] | status | iterations | solve [s] | final "
+                  "latitude [deg] | gap | t_f [s] |", "|---|---|---:|---:|---:|---:|---:|"]
+        for r, g in zip(rs, gaps):
+            sol = r["sol"]
+            lines.append(f"| {r['alpha_deg']:.1f}, {r['sigma_deg']:.1f} | {sol.status.name} | "
+                         f"{sol.iterations} | {sol.timing['total_s']:.2f} | "
+                         f"{float(sol['phi'][-1]) / DEG:.4f} | {100 * g:+.3f} % | "
+                         f"{sol.tf:.2f} |")
+    return ["", "## From other initial guesses", "",
+            f"Both cases at N = 100 from the same "
+            f"{sum(r['limit'] == runs[0]['limit'] for r in runs)} constant-control "
+            "guesses (`guess_runs` in `problems/shuttle/make_docs.py`: the guess of "
+            "`shuttle_guess()` at random angles, the angle of attack uniform in 5-40 deg and "
+            f"the bank in -85 to -5 deg, seed {seed}), defaults otherwise."] + lines
 
 
 def _label(limit) -> str:
@@ -127,8 +178,10 @@ def peer_rows(nodes: int = 100, repeats: int = 3) -> list[str]:
 
 
 def write_page(records: list[dict], out: Path, command: str, started: str, wall: float,
-               git: str, figure_nodes: int, peer: list[str] | None = None) -> Path:
-    """docs/shuttle.md from the records of :func:`run` (and the rows of :func:`peer_rows`)."""
+               git: str, figure_nodes: int, peer: list[str] | None = None,
+               guesses: list[dict] | None = None, seed: int = 0) -> Path:
+    """docs/shuttle.md from the records of :func:`run` (and the rows of :func:`peer_rows`,
+    the records of :func:`guess_runs` drawn with ``seed``)."""
     lines = [
         "# The Space Shuttle's maximum-crossrange reentry (Betts 2010)", "",
         f"> Generated by `{command}` on {started} on this {os.cpu_count()}-core machine "
@@ -185,6 +238,8 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
             "| case | solver | status | iterations | solve [s] | final latitude [deg] | gap "
             "to Betts | t_f [s] | gap |",
             "|---|---|---|---:|---:|---:|---:|---:|---:|", *peer]
+    if guesses:
+        lines += _guess_lines(guesses, seed)
     lines += [
         "", f"![trajectories at N = {figure_nodes}]({FIGURE.as_posix()})", "",
         "## A bound that the library declared, found by this problem", "",
@@ -209,6 +264,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="docs")
     ap.add_argument("--peer", action="store_true",
                     help="also compare with CasADi + IPOPT at N = 100 (the bench extra)")
+    ap.add_argument("--guesses", type=int, default=10,
+                    help="random constant-control guesses per case (0: none)")
+    ap.add_argument("--seed", type=int, default=1)
     args = ap.parse_args(argv)
     out = Path(args.out)
     started = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
@@ -216,12 +274,13 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     records = run(args.nodes)
     peer = peer_rows() if args.peer else None
+    guesses = guess_runs(args.guesses, args.seed) if args.guesses else None
     figure_nodes = 100 if 100 in args.nodes else args.nodes[-1]
     write_figure(records, out / FIGURE, figure_nodes)
     command = "python -m problems.shuttle.make_docs " + " ".join(
         a for a in (sys.argv[1:] if argv is None else argv))
     path = write_page(records, out, command.strip(), started, time.perf_counter() - t0, git,
-                      figure_nodes, peer)
+                      figure_nodes, peer, guesses, args.seed)
     for line in [_row(r) for r in records] + (peer or []):
         print(line)
     print(f"wrote {path} and {out / FIGURE}")

@@ -90,3 +90,15 @@ def test_make_docs_writes_the_page_and_the_figure(tmp_path):
     assert "| no heat limit | 50 | CONVERGED |" in text
     assert "| no heat limit | 34.1412 | 2008.59 |" in text  # Betts's row
     assert (tmp_path / make_docs.FIGURE).stat().st_size > 10_000
+
+
+def test_guess_runs_and_their_section(tmp_path):
+    from problems.shuttle import make_docs
+
+    runs = make_docs.guess_runs(1, seed=1, limits=(None,), nodes=50)
+    assert len(runs) == 1 and 5.0 <= runs[0]["alpha_deg"] <= 40.0
+    assert -85.0 <= runs[0]["sigma_deg"] <= -5.0
+    assert runs[0]["sol"].status is sr.Status.CONVERGED
+    text = "\n".join(make_docs._guess_lines(runs, 1))
+    assert "**no heat limit**: 1 of 1 CONVERGED" in text and "seed 1" in text
+    assert "from the same 1 constant-control guesses" in text
