@@ -38,18 +38,21 @@ FIGURE = Path("figures") / "shuttle" / "trajectory.png"
 CASES = (None, HEAT_LIMIT)  # heat limits, BTU/ft^2/s
 
 
-def run(nodes, limits=CASES) -> list[dict]:
-    """Solve every case on every grid: one record per solve (``limit``, ``nodes``, ``sol``,
-    ``verification``, ``wall_s``)."""
+def run(nodes, limits=CASES, points=(1, 0)) -> list[dict]:
+    """Solve every case on every grid, and the heat-limited case on 100 nodes (if among
+    ``nodes``) with ``path_points_per_interval`` each of ``points``: one record per solve
+    (``limit``, ``nodes``, ``points``, ``sol``, ``verification``, ``wall_s``)."""
+    jobs = [(limit, N, None) for limit in limits for N in nodes]
+    if HEAT_LIMIT in limits and 100 in nodes:
+        jobs += [(HEAT_LIMIT, 100, p) for p in points]
     out = []
-    for limit in limits:
-        model = shuttle_model(limit)
-        for N in nodes:
-            t0 = time.perf_counter()
-            sol = solve(model, nodes=N, guess=shuttle_guess())
-            wall = time.perf_counter() - t0
-            out.append(dict(limit=limit, nodes=N, sol=sol, verification=sol.verify(),
-                            wall_s=wall))
+    for limit, N, p in jobs:
+        t0 = time.perf_counter()
+        sol = solve(shuttle_model(limit), nodes=N, guess=shuttle_guess(),
+                    path_points_per_interval=p)
+        wall = time.perf_counter() - t0
+        out.append(dict(limit=limit, nodes=N, points=p, sol=sol, verification=sol.verify(),
+                        wall_s=wall))
     return out
 
 
@@ -112,7 +115,9 @@ def _row(r: dict) -> str:
     dense_q = (f"{v.path['heat_rate']['max']:.3f}" if "heat_rate" in v.path else "-")
     errors = ", ".join(f"{k} {e:.1e}" for k, e in v.terminal_errors.items())
     bounds = "; ".join(e["summary"] for e in sol.active_bounds()) or "none"
-    return (f"| {_label(r['limit'])} | {r['nodes']} | {sol.status.name} | {sol.iterations} "
+    case = _label(r["limit"]) + ("" if r.get("points") is None else
+                                  f", path_points_per_interval={r['points']}")
+    return (f"| {case} | {r['nodes']} | {sol.status.name} | {sol.iterations} "
             f"({grids}) | {sol.timing['total_s']:.2f} | {lat:.4f} | "
             f"{100 * (lat / ref['latitude_deg'] - 1):+.4f} % | {sol.tf:.2f} | "
             f"{100 * (sol.tf / ref['tf_s'] - 1):+.4f} % | {dense_q} | {errors} | {bounds} |")
@@ -136,7 +141,7 @@ def write_figure(records: list[dict], path: Path, nodes: int) -> None:
     R = GRAVITY.radius
     fig, axes = plt.subplots(3, 2, figsize=(10, 9), sharex=True)
     for r in records:
-        if r["nodes"] != nodes:
+        if r["nodes"] != nodes or r.get("points") is not None:
             continue
         sol, label = r["sol"], _label(r["limit"])
         t = sol.t
@@ -213,7 +218,9 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
         "re-integrated trajectory (`Solution.verify`, DOP853 at rtol 1e-10 from the initial "
         "state, 10 points per interval), against the limit 70. *terminal errors*: the "
         "re-integrated final altitude (m), speed (m/s) and flight-path angle (rad) minus "
-        "their conditions. *bounds reached*: `Solution.active_bounds()`.", "",
+        "their conditions. *bounds reached*: `Solution.active_bounds()`. The last two rows "
+        "impose the heat-rate limit at fewer points between the nodes than the default (all "
+        "7 RK4 substeps), by `path_points_per_interval`: 1 or none (the nodes only).", "",
         "| case | N | status | iterations (per grid) | solve [s] | final latitude [deg] | "
         "gap | t_f [s] | gap | dense max q | terminal errors | bounds reached |",
         "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---|---|",
