@@ -2,7 +2,8 @@
 
 The transcription of tests/reference/nlp_reference.py (separated Hermite-Simpson on ``n``
 uniform intervals, free final time on a normalized grid, controls piecewise linear in
-time: the midpoint control is the mean of the node controls), applied to Betts's problem
+time: the midpoint control is the mean of the node controls; benchmarks/
+hermite_simpson.py), applied to Betts's problem
 written here in his own English units from his statement (J. T. Betts, *Practical
 Methods for Optimal Control and Estimation Using Nonlinear Programming*, 2nd ed., SIAM
 2010, section 6.1):
@@ -27,11 +28,17 @@ casadi, the optional ``bench`` extra.
 from __future__ import annotations
 
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import casadi as ca
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from hermite_simpson import HSLayout, ipopt_options  # noqa: E402
 
 DEG = math.pi / 180.0
 R_E, MU = 20902900.0, 0.14076539e17  # ft, ft^3/s^2
@@ -78,72 +85,30 @@ def heat_rate(x, u, lib=np):
 class _HS:
     def __init__(self, n: int, heat_limit: float | None):
         self.n = N = n
-        z, u = ca.SX.sym("z", 6), ca.SX.sym("u", 2)
-        x = [SC[i] * z[i] for i in range(6)]
-        F = ca.Function("F", [z, u], [ca.vertcat(*rhs(x, [u[0], u[1]], ca)) / SC])
-        Q = ca.Function("Q", [z, u], [heat_rate(x, [u[0], u[1]], ca)])
-        nZ, nZm, nU = 6 * (N + 1), 6 * N, 2 * (N + 1)
-        self.nw = nw = nZ + nZm + nU + 1
-        w = ca.SX.sym("w", nw)
-        Z = ca.reshape(w[:nZ], 6, N + 1)
-        Zm = ca.reshape(w[nZ:nZ + nZm], 6, N)
-        U = ca.reshape(w[nZ + nZm:nZ + nZm + nU], 2, N + 1)
-        Um = 0.5 * (U[:, :-1] + U[:, 1:])
-        tf = w[nw - 1]
-        Fk, Fc = F.map(N + 1)(Z, U), F.map(N)(Zm, Um)
-        h = tf / N
-        d_mid = Zm - 0.5 * (Z[:, :-1] + Z[:, 1:]) - h / 8 * (Fk[:, :-1] - Fk[:, 1:])
-        d_simp = Z[:, 1:] - Z[:, :-1] - h / 6 * (Fk[:, :-1] + 4 * Fc + Fk[:, 1:])
-        g = [ca.vec(d_mid), ca.vec(d_simp)]
-        lbg, ubg = [np.zeros(12 * N)], [np.zeros(12 * N)]
+        self.lay = lay = HSLayout(n, SC, 2, rhs)
+        g, lbg, ubg = [lay.defects()], [np.zeros(12 * N)], [np.zeros(12 * N)]
         if heat_limit is not None:  # at the nodes and the midpoints
-            g += [ca.vec(Q.map(N + 1)(Z, U)) / heat_limit, ca.vec(Q.map(N)(Zm, Um)) / heat_limit]
+            z, u = ca.SX.sym("z", 6), ca.SX.sym("u", 2)
+            Q = ca.Function("Q", [z, u], [heat_rate([SC[i] * z[i] for i in range(6)],
+                                                    [u[0], u[1]], ca)])
+            g += [ca.vec(Q.map(N + 1)(lay.Z, lay.U)) / heat_limit,
+                  ca.vec(Q.map(N)(lay.Zm, lay.Um)) / heat_limit]
             lbg += [np.full(2 * N + 1, -np.inf)]
             ubg += [np.ones(2 * N + 1)]
         self.g = ca.vertcat(*g)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
-        self.sl = dict(Z=(0, nZ), Zm=(nZ, nZ + nZm), U=(nZ + nZm, nZ + nZm + nU))
-        lbx, ubx = np.full(nw, -np.inf), np.full(nw, np.inf)
-        lZ, uZ = (np.tile((B / SC)[:, None], (1, N + 1)) for B in (LBZ, UBZ))
-        lZ[:, 0] = uZ[:, 0] = np.array(X0) / SC
-        for i, value in ((0, HF), (3, VF), (4, GF)):
-            lZ[i, -1] = uZ[i, -1] = value / SC[i]
-        self._put(lbx, "Z", lZ)
-        self._put(ubx, "Z", uZ)
-        self._put(lbx, "Zm", np.tile((LBZ / SC)[:, None], (1, N)))
-        self._put(ubx, "Zm", np.tile((UBZ / SC)[:, None], (1, N)))
-        self._put(lbx, "U", np.tile(LBU[:, None], (1, N + 1)))
-        self._put(ubx, "U", np.tile(UBU[:, None], (1, N + 1)))
-        lbx[-1], ubx[-1] = TF_MIN, TF_MAX
-        self.lbx, self.ubx = lbx, ubx
-        theta_f = Z[2, N]
-        self.nlp = {"x": w, "f": -theta_f / 0.5, "g": self.g}  # max theta, scaled as scvx's
-
-    def _put(self, vec, name, mat):
-        a, b = self.sl[name]
-        vec[a:b] = np.asarray(mat, float).reshape(-1, order="F")
-
-    def _get(self, vec, name, rows):
-        a, b = self.sl[name]
-        return np.asarray(vec[a:b]).reshape(rows, -1, order="F")
+        self.lbx, self.ubx = lay.bounds(LBZ, UBZ, LBU, UBU, (TF_MIN, TF_MAX), X0,
+                                        {0: HF, 3: VF, 4: GF})
+        theta_f = lay.Z[2, N]
+        self.nlp = {"x": lay.w, "f": -theta_f / 0.5, "g": self.g}  # max theta, scaled as scvx's
 
     def pack(self, t, X, U, T):
-        N = self.n
-        tn = np.linspace(0.0, 1.0, 2 * N + 1)
-        src = np.asarray(t, float) / t[-1]
-        Xi = np.vstack([np.interp(tn, src, X[i]) for i in range(6)]) / SC[:, None]
-        Ui = np.vstack([np.interp(tn, src, U[i]) for i in range(2)])
-        w = np.zeros(self.nw)
-        self._put(w, "Z", Xi[:, 0::2])
-        self._put(w, "Zm", Xi[:, 1::2])
-        self._put(w, "U", Ui[:, 0::2])
-        w[-1] = T
-        return np.clip(w, self.lbx, self.ubx)
+        return self.lay.pack(t, X, U, T, self.lbx, self.ubx)
 
     def unpack(self, w):
-        N = self.n
-        Z, U = self._get(w, "Z", 6) * SC[:, None], self._get(w, "U", 2)
-        return np.linspace(0.0, float(w[-1]), N + 1), Z, U, float(w[-1])
+        """The nodes: ``(t (n+1,), X (6, n+1), U (2, n+1), T)``."""
+        t, X, U, T = self.lay.nodes_and_midpoints(w)
+        return t[0::2], X[:, 0::2], U[:, 0::2], T
 
 
 def solve_case(heat_limit: float | None = None, n_intervals: int = 99, guess=None,
@@ -156,11 +121,7 @@ def solve_case(heat_limit: float | None = None, n_intervals: int = 99, guess=Non
     t_start = time.perf_counter()
     prob = _HS(n_intervals, heat_limit)
     w0 = prob.pack(*guess)
-    opts = {"ipopt.tol": tol, "ipopt.constr_viol_tol": 1e-9, "ipopt.acceptable_tol": 1e-6,
-            "ipopt.acceptable_iter": 15, "ipopt.max_iter": 3000,
-            "ipopt.print_level": print_level, "ipopt.mu_strategy": "adaptive",
-            "ipopt.linear_solver": "mumps", "print_time": False, "ipopt.sb": "yes"}
-    S = ca.nlpsol("S", "ipopt", prob.nlp, opts)
+    S = ca.nlpsol("S", "ipopt", prob.nlp, ipopt_options(tol, print_level))
     t0 = time.perf_counter()
     sol = S(x0=w0, lbx=prob.lbx, ubx=prob.ubx, lbg=prob.lbg, ubg=prob.ubg)
     t_ipopt = time.perf_counter() - t0
