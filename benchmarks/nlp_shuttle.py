@@ -6,7 +6,7 @@ time: the midpoint control is the mean of the node controls; benchmarks/
 hermite_simpson.py), applied to Betts's problem
 written here in his own English units from his statement (J. T. Betts, *Practical
 Methods for Optimal Control and Estimation Using Nonlinear Programming*, 2nd ed., SIAM
-2010, section 6.1):
+2010, p. 248):
 
     h' = v sin(gamma)
     phi' = v cos(gamma) sin(psi) / (r cos(theta))              (longitude)

@@ -13,9 +13,9 @@ convexified speed bound) and the English units of its statement.
 Reference
 ---------
 J. T. Betts, *Practical Methods for Optimal Control and Estimation Using Nonlinear
-Programming*, 2nd ed., SIAM, 2010, section 6.1 ("Space Shuttle Reentry Trajectory").
-Its data are those below; its optimal final latitude and time, :data:`BETTS`, are the ones
-the dymos test suite checks its own solutions against
+Programming*, 2nd ed., SIAM, 2010, the Space Shuttle reentry example (p. 248, the page
+dymos cites). Its data are those below; its optimal final latitude and time,
+:data:`BETTS`, are the ones the dymos test suite checks its own solutions against
 (``dymos/examples/shuttle_reentry/test/test_reentry.py``, "Expected results from Betts",
 to 1 %).
 
@@ -45,7 +45,7 @@ SLUG = 14.593902937206364  # kg (1 lbf s^2 / ft)
 DEG = np.pi / 180.0
 _SLUG_PER_FT3 = SLUG / FT**3  # kg/m^3
 
-#: Betts (2010), section 6.1, as quoted by dymos: final latitude (deg) and final time (s),
+#: Betts (2010), p. 248, as quoted by dymos: final latitude (deg) and final time (s),
 #: without the heat limit (None) and with 70 BTU/ft^2/s.
 BETTS = {None: {"latitude_deg": 34.1412, "tf_s": 2008.59},
          70.0: {"latitude_deg": 30.6255, "tf_s": 2198.67}}
@@ -79,7 +79,7 @@ HEAT_LIMIT = 70.0
 
 
 def heat_rate(alpha, h, V):
-    """Leading-edge heat rate q = q_a q_r (BTU/ft^2/s) of Betts (2010), section 6.1.
+    """Leading-edge heat rate q = q_a q_r (BTU/ft^2/s) of Betts (2010), p. 248.
 
     ``q_a = c0 + c1 a + c2 a^2 + c3 a^3`` with ``a`` the angle of attack in degrees and
     ``q_r = 17700 sqrt(rho) (1e-4 v)^3.07`` with rho in slug/ft^3 and v in ft/s.

@@ -203,7 +203,7 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
         "`q = (c0 + c1 a + c2 a^2 + c3 a^3) 17700 sqrt(rho) (1e-4 v)^3.07` (a in deg, rho in "
         "slug/ft^3, v in ft/s) stays below 70 BTU/ft^2/s. Data, reference and units: "
         "`problems/shuttle/__init__.py` (J. T. Betts, *Practical Methods for Optimal Control "
-        "and Estimation Using Nonlinear Programming*, 2nd ed., SIAM 2010, section 6.1; the "
+        "and Estimation Using Nonlinear Programming*, 2nd ed., SIAM 2010, p. 248; the "
         "reference values are those the dymos test suite checks against).", "",
         "Every solve: `scvx_reentry.solve(shuttle_model(limit), nodes=N, "
         "guess=shuttle_guess())`, the library's default options (the grid continuation "

@@ -129,7 +129,7 @@ class Solution:
 
         A bound that a solution sits on shapes it as much as a path constraint does, and
         is easy to miss when it was meant only as the model's domain (the Space Shuttle
-        of ``problems/shuttle.py`` once ended on a longitude bound the library declared).
+        of ``problems/shuttle`` once ended on a longitude bound the library declared).
         A state's fixed initial or final value is a boundary condition, not a bound: those
         nodes are left out.
 

@@ -1,7 +1,7 @@
 """The Space Shuttle's maximum-crossrange reentry against Betts (2010).
 
 Reference: J. T. Betts, Practical Methods for Optimal Control and Estimation Using
-Nonlinear Programming, 2nd ed., SIAM 2010, section 6.1; the values (``problems.shuttle.
+Nonlinear Programming, 2nd ed., SIAM 2010, p. 248; the values (``problems.shuttle.
 BETTS``) are those dymos checks its solutions against, to 1 %. Each solve takes about a
 second at N = 100.
 """
