@@ -8,8 +8,9 @@ with Betts's heat-rate limit, on each grid, from ``shuttle_guess()`` with the li
 default options, re-integrates every solution (``Solution.verify``), and writes the page:
 every number on it comes from this run or from Betts (2010), ``problems.shuttle.BETTS``,
 labelled as such. It also solves both cases at N = 100 from ``--guesses`` random
-constant-control guesses (seeded). With ``--peer`` (the ``bench`` extra) the page also compares both cases
-at N = 100 with an NLP peer, CasADi + IPOPT (``benchmarks/shuttle_peer.py``).
+constant-control guesses (seeded). With ``--peer`` (the ``bench`` extra) the page also
+compares both cases at N = 100 with an NLP peer, CasADi + IPOPT
+(``benchmarks/shuttle_peer.py``).
 """
 
 from __future__ import annotations
