@@ -100,24 +100,30 @@ def heat_rate(alpha, h, V):
     return q_a * 17700.0 * np.sqrt(rho) * (1e-4 * V / FT) ** 3.07
 
 
-def shuttle_model(heat_limit: float | None = None) -> Model:
+def shuttle_model(heat_limit: float | None = None, *,
+                  longitude_bounds=(-2 * np.pi, 2 * np.pi)) -> Model:
     """The maximum-crossrange problem, with the heat-rate limit ``heat_limit``
     (BTU/ft^2/s; None: none).
 
     Controls as in Betts: angle of attack in [-90, 90] deg, bank in [-89, 1] deg. The
     final time is free in [500, 4000] s; the objective, the final latitude, is scaled by
-    0.5 rad (its order).
+    0.5 rad (its order). The limit is the parameter ``q_max`` (so ``solve(...,
+    parameters={"q_max": 60.0})`` or ``solve_continuation(model, "q_max", [...])`` moves
+    it), imposed as ``q - q_max <= 0``. ``longitude_bounds`` (rad) is the longitude's
+    domain (``reentry.add_point_mass_3dof``; docs/shuttle.md shows the old [-1, 1.5]).
     """
     m = Model("shuttle" if heat_limit is None else f"shuttle-q{heat_limit:g}")
     sym = reentry.add_point_mass_3dof(
         m, VEHICLE, entry=ENTRY, terminal=TERMINAL, atmosphere=ATMOSPHERE, gravity=GRAVITY,
-        alpha_bounds=(-90.0 * DEG, 90.0 * DEG), sigma_bounds=(-89.0 * DEG, 1.0 * DEG))
+        alpha_bounds=(-90.0 * DEG, 90.0 * DEG), sigma_bounds=(-89.0 * DEG, 1.0 * DEG),
+        longitude_bounds=longitude_bounds)
     m.final_time(bounds=(500.0, 4000.0), guess=2000.0, scale=4000.0)
     if heat_limit is not None:
         R = GRAVITY.radius
         m.parameter("q_max", heat_limit, units="BTU/ft^2/s")
-        m.path_constraint("heat_rate", lambda s, c, p: heat_rate(c.alpha, s.r - R, s.V),
-                          upper=heat_limit, scale=heat_limit, units="BTU/ft^2/s")
+        m.path_constraint("heat_rate",
+                          lambda s, c, p: heat_rate(c.alpha, s.r - R, s.V) - p.q_max,
+                          upper=0.0, scale=heat_limit, units="BTU/ft^2/s")
     m.maximize(sym["phi"], scale=0.5)
     return m
 

@@ -113,10 +113,14 @@ def _all_finite(ref: Reference, lin: Linearization) -> bool:
     array with a NaN or an infinity is not finite. (A sum of finite values can overflow;
     then the full check runs and finds nothing.)"""
     arrays = [ref.X, ref.U, lin.disc.x_prop, lin.g]
+    if lin.g_int is not None:
+        arrays.append(lin.g_int)
     if lin.disc.A is not None:
         arrays += [lin.disc.A, lin.disc.Bm, lin.disc.Bp]
     if lin.G is not None:
         arrays.append(lin.G)
+    if lin.G_int is not None:
+        arrays.append(lin.G_int)
     if lin.cost_grad_z is not None:
         arrays.append(lin.cost_grad_z)
     with np.errstate(over="ignore", invalid="ignore"):
@@ -153,9 +157,19 @@ def nonfinite_location(spec: ProblemSpec, grid: Grid, ref: Reference, lin: Linea
     if not np.all(np.isfinite(lin.g)):
         i, k = np.argwhere(~np.isfinite(lin.g))[0]
         return f"path constraint side {i} at node {k}"
+    if lin.g_int is not None and not np.all(np.isfinite(lin.g_int)):
+        # between the nodes the RK4 substeps are not projected on the bounds: a step can
+        # take them where a limit's formula is undefined (a negative speed to a power)
+        i, k, j = np.argwhere(~np.isfinite(lin.g_int))[0]
+        return (f"path constraint side {i} inside interval {k} (tau={grid.tau[k]:.4g}), "
+                f"interior point {j}")
     if lin.G is not None and not np.all(np.isfinite(lin.G)):
-        i, k = np.argwhere(~np.isfinite(lin.G).any(axis=2))[0]
+        i, k = np.argwhere((~np.isfinite(lin.G)).any(axis=2))[0]
         return f"gradient of path constraint side {i} at node {k}"
+    if lin.G_int is not None and not np.all(np.isfinite(lin.G_int)):
+        i, k, j = np.argwhere((~np.isfinite(lin.G_int)).any(axis=3))[0]
+        return (f"gradient of path constraint side {i} inside interval {k} "
+                f"(tau={grid.tau[k]:.4g}), interior point {j}")
     if not (np.isfinite(lin.cost) and (lin.cost_grad_z is None
                                        or np.all(np.isfinite(lin.cost_grad_z)))):
         return "objective or its gradient"

@@ -21,6 +21,8 @@ a ``Filter`` of the points such steps left, which keeps them from cycling.
 
 from __future__ import annotations
 
+import math
+
 from .options import Options
 
 __all__ = ["ratio", "update_radius", "round_off", "another_correction", "objective_ratio",
@@ -37,8 +39,12 @@ def ratio(actual: float, predicted: float, reference_cost: float) -> float:
     """``actual / predicted``; a predicted decrease within round-off of zero gives 1.
 
     A negative predicted decrease (the model itself got worse, e.g. a reference violating
-    an exact linear constraint) gives ``-inf``: the step is rejected.
+    an exact linear constraint) gives ``-inf``: the step is rejected. So does an actual
+    decrease that is not a number (every comparison with NaN is false, so a NaN ratio
+    would pass as an acceptance).
     """
+    if math.isnan(actual):
+        return -float("inf")
     eps = round_off(reference_cost)
     if abs(predicted) <= eps:
         return 1.0

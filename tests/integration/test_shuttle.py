@@ -13,7 +13,6 @@ import pytest
 
 import scvx_reentry as sr
 from problems import shuttle
-from scvx_reentry import reentry
 from problems.shuttle import BETTS, HEAT_LIMIT, shuttle_guess, shuttle_model
 
 DEG = np.pi / 180.0
@@ -59,24 +58,24 @@ def test_no_declared_bound_shapes_the_solution(solved):
 
 
 def test_the_old_longitude_bound_is_reported_where_it_binds():
-    m = sr.Model("shuttle-bounded")
-    sym = reentry.add_point_mass_3dof(
-        m, shuttle.VEHICLE, entry=shuttle.ENTRY, terminal=shuttle.TERMINAL,
-        atmosphere=shuttle.ATMOSPHERE, gravity=shuttle.GRAVITY,
-        alpha_bounds=(-90 * DEG, 90 * DEG), sigma_bounds=(-89 * DEG, 1 * DEG),
-        longitude_bounds=(-1.0, 1.5))
-    m.final_time(bounds=(500.0, 4000.0), guess=2000.0, scale=4000.0)
-    R = shuttle.GRAVITY.radius
-    m.path_constraint("heat_rate", lambda s, c, p: shuttle.heat_rate(c.alpha, s.r - R, s.V),
-                      upper=HEAT_LIMIT, scale=HEAT_LIMIT)
-    m.maximize(sym["phi"], scale=0.5)
-    sol = sr.solve(m, nodes=50, guess=shuttle_guess())
+    model = shuttle_model(HEAT_LIMIT, longitude_bounds=(-1.0, 1.5))
+    sol = sr.solve(model, nodes=50, guess=shuttle_guess())
     assert sol.status is sr.Status.CONVERGED, sol.message
     bounds = sol.active_bounds()
     assert [(e["name"], e["side"]) for e in bounds] == [("theta", "upper")]
     assert bounds[0]["nodes"][-1] == sol.N - 1 and bounds[0]["bound"] == 1.5
     assert "state theta at its upper bound 1.5 rad" in sol.summary()
     assert sol.tf < BETTS[HEAT_LIMIT]["tf_s"] - 30.0  # cut short by the bound
+
+
+def test_the_heat_limit_is_the_parameter_q_max():
+    model = shuttle_model(HEAT_LIMIT)
+    sol = sr.solve(model, nodes=50, guess=shuttle_guess(), parameters={"q_max": 80.0})
+    assert sol.status is sr.Status.CONVERGED, sol.message
+    q = shuttle.heat_rate(sol["alpha"], sol["r"] - shuttle.GRAVITY.radius, sol["V"])
+    assert q.max() == pytest.approx(80.0, rel=1e-6)  # the new limit, active
+    # a looser limit, a longer crossrange (between the 70-limited and the free optimum)
+    assert BETTS[HEAT_LIMIT]["latitude_deg"] < sol["phi"][-1] / DEG < BETTS[None]["latitude_deg"]
 
 
 def test_make_docs_writes_the_page_and_the_figure(tmp_path):
@@ -102,3 +101,15 @@ def test_guess_runs_and_their_section(tmp_path):
     text = "\n".join(make_docs._guess_lines(runs, 1))
     assert "**no heat limit**: 1 of 1 CONVERGED" in text and "seed 1" in text
     assert "from the same 1 constant-control guesses" in text
+
+
+def test_a_nan_between_the_nodes_is_a_rejected_step():
+    # at q_max = 80 on 50 nodes a trial step took an RK4 substep to a negative speed,
+    # where the heat rate's (1e-4 v)^3.07 is NaN; the NaN cost passed the ratio test as an
+    # accepted step and the solve ended SUBPROBLEM_FAILED at 7.3 deg. Rejected, the step is
+    # backtracked and the solve converges (the 100-node solve: 32.205 deg)
+    sol = sr.solve(shuttle_model(HEAT_LIMIT), nodes=50, guess=shuttle_guess(),
+                   parameters={"q_max": 80.0})
+    assert sol.status is sr.Status.CONVERGED, sol.message
+    assert all(np.isfinite(r.penalized_cost) for r in sol.history if r.accepted)
+    assert sol["phi"][-1] / DEG == pytest.approx(32.2, abs=0.02)

@@ -287,3 +287,40 @@ def test_nonfinite_location_names_each_array_and_passes_huge_finite_values():
     # finite values whose sum overflows are finite: the full check runs and finds nothing
     huge = replace(lin, disc=replace(disc, A=np.full_like(disc.A, 1e308)))
     assert nonfinite_location(spec, grid, ref, huge) == ""
+
+
+def test_nonfinite_value_at_an_interior_path_point_is_located():
+    # between the nodes the RK4 substeps are not projected on the bounds, so a path
+    # constraint can be NaN there while every node value is finite
+    from types import SimpleNamespace
+
+    from scvx_reentry.scvx.diagnostics import nonfinite_location
+    from scvx_reentry.transcription.grid import Grid
+
+    m = sr.Model("interior-nan")
+    m.state("x", bounds=(0, 1), initial=0.0, final=1.0)
+    m.control("u", bounds=(0, 1))
+    m.final_time(fixed=1.0)
+    m.dynamics(lambda s, c, p: {"x": c.u})
+    m.minimize(m.tf)
+    spec = m.freeze()
+    N, K, P = 4, 3, 2
+    ref = SimpleNamespace(X=np.zeros((N, 1)), U=np.zeros((N, 1)), tf=1.0)
+    disc = SimpleNamespace(x_prop=np.zeros((K, 1)), A=None, Bm=None, Bp=None)
+    g_int = np.zeros((1, K, P))
+    lin = SimpleNamespace(disc=disc, g=np.zeros((1, N)), G=None, cost=0.0, cost_grad_z=None,
+                          g_int=g_int, G_int=None)
+    grid = Grid.uniform(N)
+    assert nonfinite_location(spec, grid, ref, lin) == ""
+    g_int[0, 2, 1] = np.nan
+    assert nonfinite_location(spec, grid, ref, lin) == (
+        "path constraint side 0 inside interval 2 (tau=0.6667), interior point 1")
+    g_int[0, 2, 1] = 0.0
+    lin.G = np.zeros((1, N, 2))
+    lin.G[0, 3, 1] = np.inf  # one entry of a node gradient (this branch raised IndexError)
+    assert nonfinite_location(spec, grid, ref, lin) == "gradient of path constraint side 0 at node 3"
+    lin.G[0, 3, 1] = 0.0
+    lin.G_int = np.zeros((1, K, P, 3))
+    lin.G_int[0, 1, 0, 2] = np.inf
+    assert nonfinite_location(spec, grid, ref, lin).startswith(
+        "gradient of path constraint side 0 inside interval 1")

@@ -91,6 +91,15 @@ def test_ratio_with_negative_predicted_decrease_rejects():
     assert update_radius(ratio(-0.5, -1e-3, 1.0), 0.8, OPTS) == (False, 0.4)
 
 
+@pytest.mark.parametrize("predicted", [0.5, 0.0, -1e-3])
+def test_ratio_of_a_nan_actual_change_rejects(predicted):
+    # every comparison with NaN is false: a NaN ratio would have been accepted by
+    # update_radius (it did, for a NaN cost from an interior path point of the shuttle)
+    assert update_radius(float("nan"), 0.8, OPTS)[0] is True  # why ratio must not pass it
+    assert ratio(float("nan"), predicted, 1.0) == -math.inf
+    assert update_radius(ratio(float("nan"), predicted, 1.0), 0.8, OPTS) == (False, 0.4)
+
+
 def test_ratio_round_off_threshold_scales_with_reference_cost():
     assert ratio(2.5e-7, 5e-7, 1e3) == 1.0  # 5e-7 <= 1e-9 * 1e3 (round_off)
     assert ratio(2.5e-7, 5e-7, -1e3) == 1.0  # |J_ref| counts
