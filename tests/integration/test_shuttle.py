@@ -43,8 +43,8 @@ def test_reintegrated_trajectory_meets_the_conditions(solved):
     assert abs(ver.terminal_errors["V"]) < 1e-2
     if limit is not None:
         # imposed at the nodes and every RK4 substep: between them q exceeds 70 by at most
-        # 1e-4 of the limit on the dense re-integrated grid
-        assert ver.path["heat_rate"]["max"] < HEAT_LIMIT * (1 + 1e-4)
+        # 1e-4 of the limit on the dense re-integrated grid (the constraint is q - q_max)
+        assert 0.0 < ver.path["heat_rate"]["max"] < HEAT_LIMIT * 1e-4
         q = shuttle.heat_rate(sol["alpha"], sol["r"] - shuttle.GRAVITY.radius, sol["V"])
         assert q.max() == pytest.approx(HEAT_LIMIT, rel=1e-6)  # the limit is active
 
