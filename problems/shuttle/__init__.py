@@ -38,7 +38,7 @@ from scvx_reentry.physics.gravity import InverseSquareGravity
 from scvx_reentry.physics.vehicles import Vehicle
 
 __all__ = ["BETTS", "VEHICLE", "ATMOSPHERE", "GRAVITY", "ENTRY", "TERMINAL", "HEAT_LIMIT",
-           "heat_rate", "shuttle_model", "shuttle_guess"]
+           "GUESS_SIGMA", "heat_rate", "shuttle_model", "shuttle_guess"]
 
 FT = 0.3048  # m
 SLUG = 14.593902937206364  # kg (1 lbf s^2 / ft)
@@ -128,11 +128,15 @@ def shuttle_model(heat_limit: float | None = None, *,
     return m
 
 
+#: The bank of :func:`shuttle_guess` (rad): halfway to the bound, a turn towards the north.
+GUESS_SIGMA = -45.0 * DEG
+
+
 def shuttle_guess() -> Guess:
     """The library's constant-control guess (``reentry.constant_control_guess``: a
     forward simulation, then a blend to the terminal conditions) at the angle of attack
-    of maximum L/D and a bank of -45 deg: no knowledge of the answer."""
+    of maximum L/D and the bank :data:`GUESS_SIGMA`: no knowledge of the answer."""
     alpha, _ = VEHICLE.aero.max_lift_to_drag()
-    return reentry.constant_control_guess(VEHICLE, alpha=alpha, sigma=-45.0 * DEG,
+    return reentry.constant_control_guess(VEHICLE, alpha=alpha, sigma=GUESS_SIGMA,
                                           entry=ENTRY, terminal=TERMINAL,
                                           atmosphere=ATMOSPHERE, gravity=GRAVITY)

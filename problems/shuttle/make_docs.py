@@ -29,8 +29,8 @@ from scvx_reentry import reentry, solve
 from scvx_reentry.transcription import compiled
 
 from ..rizvi2012.make_docs import _git, _versions
-from . import (ATMOSPHERE, BETTS, ENTRY, GRAVITY, HEAT_LIMIT, TERMINAL, VEHICLE, heat_rate,
-               shuttle_guess, shuttle_model)
+from . import (ATMOSPHERE, BETTS, ENTRY, GRAVITY, GUESS_SIGMA, HEAT_LIMIT, TERMINAL, VEHICLE,
+               heat_rate, shuttle_guess, shuttle_model)
 
 __all__ = ["main", "run", "guess_runs", "old_bound_run", "peer_rows", "write_page"]
 
@@ -227,7 +227,8 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
         "guess=shuttle_guess())`, the library's default options (the grid continuation "
         "included: 100 nodes are solved as 50 -> 100), uniform grid, and the same initial "
         "guess, which needs no knowledge of the answer: a forward simulation at the angle of "
-        "attack of maximum L/D (17.4 deg) and a constant bank of -45 deg, blended to the "
+        f"attack of maximum L/D ({VEHICLE.aero.max_lift_to_drag()[0] / DEG:.1f} deg) and a "
+        f"constant bank of {GUESS_SIGMA / DEG:.0f} deg, blended to the "
         "terminal conditions. The heat rate is an ordinary nonconvex path constraint of the "
         "declaration (`Model.path_constraint`), linearized every iteration and imposed at the "
         "nodes and at every RK4 substep between them.", "",
