@@ -40,10 +40,10 @@ def ratio(actual: float, predicted: float, reference_cost: float) -> float:
 
     A negative predicted decrease (the model itself got worse, e.g. a reference violating
     an exact linear constraint) gives ``-inf``: the step is rejected. So does an actual
-    decrease that is not a number (every comparison with NaN is false, so a NaN ratio
-    would pass as an acceptance).
+    or predicted decrease that is not a number (every comparison with NaN is false; a NaN
+    ratio is rejected by :func:`update_radius` too).
     """
-    if math.isnan(actual):
+    if math.isnan(actual) or math.isnan(predicted):
         return -float("inf")
     eps = round_off(reference_cost)
     if abs(predicted) <= eps:
@@ -63,7 +63,7 @@ def update_radius(rho: float, radius: float, opts: Options,
     loop stops (STALLED) when a rejection takes the radius below ``opts.radius_min``.
     """
     taken = radius * min(max(step_fraction, 0.0), 1.0)
-    if rho < opts.rho0:
+    if not rho >= opts.rho0:  # written so that a NaN ratio is a rejection too
         return False, taken / opts.shrink
     if rho < opts.rho1:
         return True, max(taken / opts.shrink, opts.radius_min)

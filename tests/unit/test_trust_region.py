@@ -95,9 +95,13 @@ def test_ratio_with_negative_predicted_decrease_rejects():
 def test_ratio_of_a_nan_actual_change_rejects(predicted):
     # every comparison with NaN is false: a NaN ratio would have been accepted by
     # update_radius (it did, for a NaN cost from an interior path point of the shuttle)
-    assert update_radius(float("nan"), 0.8, OPTS)[0] is True  # why ratio must not pass it
     assert ratio(float("nan"), predicted, 1.0) == -math.inf
+    assert ratio(predicted, float("nan"), 1.0) == -math.inf
     assert update_radius(ratio(float("nan"), predicted, 1.0), 0.8, OPTS) == (False, 0.4)
+
+
+def test_a_nan_ratio_is_a_rejection():
+    assert update_radius(float("nan"), 0.8, OPTS) == (False, 0.4)
 
 
 def test_ratio_round_off_threshold_scales_with_reference_cost():
