@@ -22,7 +22,10 @@ to 1 %).
 The model is the library's 3-DOF point mass (``reentry.add_point_mass_3dof``: the same
 equations as Betts's, non-rotating spherical Earth, heading from north, a negative bank
 turning an eastward flight north) with the data converted exactly to SI: 1 ft = 0.3048 m,
-1 slug = 14.593902937206364 kg; the heat rate is computed in its own units.
+1 slug = 14.593902937206364 kg; the heat rate is computed in its own units. Mind the
+names: Betts's longitude ``phi`` and latitude ``theta`` are the library's ``theta`` and
+``phi`` (docs/notation.md), his bank ``beta`` is ``sigma``, his altitude ``h`` is
+``r - R_e``.
 ``python -m problems.shuttle.make_docs`` writes docs/shuttle.md.
 """
 

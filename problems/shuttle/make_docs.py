@@ -222,7 +222,9 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
         "slug/ft^3, v in ft/s) stays below 70 BTU/ft^2/s. Data, reference and units: "
         "`problems/shuttle/__init__.py` (J. T. Betts, *Practical Methods for Optimal Control "
         "and Estimation Using Nonlinear Programming*, 2nd ed., SIAM 2010, p. 248; the "
-        "reference values are those the dymos test suite checks against).", "",
+        "reference values are those the dymos test suite checks against). Betts's longitude "
+        "phi and latitude theta are the library's `theta` and `phi`, his bank beta is "
+        "`sigma`.", "",
         "Every solve: `scvx_reentry.solve(shuttle_model(limit), nodes=N, "
         "guess=shuttle_guess())`, the library's default options (the grid continuation "
         "included: 100 nodes are solved as 50 -> 100), uniform grid, and the same initial "
