@@ -235,9 +235,9 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
         "declaration (`Model.path_constraint`), linearized every iteration and imposed at the "
         "nodes and at every RK4 substep between them.", "",
         "## Results against Betts", "",
-        "*solve*: `Solution.timing['total_s']`, which for the first solve of a problem "
-        "structure (here the first of each case and grid size) includes the subproblems' "
-        "DPP compile. *gap*: (ours - Betts) / Betts. *dense max q*: the largest heat rate on the "
+        "*solve*: `Solution.timing['total_s']`, which includes the DPP compile of every "
+        "subproblem structure not yet solved in this run (the first rows of each case pay "
+        "it). *gap*: (ours - Betts) / Betts. *dense max q*: the largest heat rate on the "
         "re-integrated trajectory (`Solution.verify`, DOP853 at rtol 1e-10 from the initial "
         "state, 10 points per interval), against the limit 70. *terminal errors*: the "
         "re-integrated final altitude (m), speed (m/s) and flight-path angle (rad) minus "
