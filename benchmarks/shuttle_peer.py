@@ -42,6 +42,15 @@ def peer_guess(guess) -> tuple:
     return t, X, U, float(t[-1])
 
 
+def peer_from(sol, limit) -> dict:
+    """The peer started from an scvx_reentry solution ``sol`` of the case ``limit``, on
+    ``sol.N - 1`` intervals (its ``solve_case`` result): whether IPOPT stays near a point
+    tells a local optimum of the NLP from an artefact of SCvx."""
+    import nlp_shuttle
+
+    return nlp_shuttle.solve_case(limit, n_intervals=sol.N - 1, guess=peer_guess(sol.as_guess()))
+
+
 def scvx_runs(limit, nodes: int, repeats: int) -> dict:
     model, guess = shuttle_model(limit), shuttle_guess()
     solve(model, nodes=nodes, guess=guess)  # compiles the subproblems of every grid

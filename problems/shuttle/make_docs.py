@@ -32,7 +32,8 @@ from ..rizvi2012.make_docs import _git, _versions
 from . import (ATMOSPHERE, BETTS, ENTRY, GRAVITY, GUESS_SIGMA, HEAT_LIMIT, TERMINAL, VEHICLE,
                heat_rate, shuttle_guess, shuttle_model)
 
-__all__ = ["main", "run", "guess_runs", "old_bound_run", "peer_rows", "write_page"]
+__all__ = ["main", "run", "guess_runs", "restart_low_runs", "check_with_peer", "old_bound_run",
+           "peer_rows", "write_page"]
 
 DEG = np.pi / 180.0
 FT = 0.3048
@@ -87,6 +88,30 @@ def guess_runs(count: int, seed: int, limits=CASES, nodes: int = 100) -> list[di
     return out
 
 
+def restart_low_runs(runs: list[dict], gap: float = 1e-3) -> None:
+    """Solve every run of :func:`guess_runs` more than ``gap`` below Betts's latitude again
+    from its own solution on its grid (no grid continuation, so with fresh quasi-Newton
+    blocks), and record where it ends (``run["restart_deg"]``, None if not CONVERGED)."""
+    for r in runs:
+        sol = r["sol"]
+        if float(sol["phi"][-1]) / DEG < BETTS[r["limit"]]["latitude_deg"] * (1 - gap):
+            again = solve(shuttle_model(r["limit"]), nodes=sol.tau, guess=sol,
+                          grid_continuation=False)
+            r["restart_deg"] = (float(again["phi"][-1]) / DEG
+                                if again.status.name == "CONVERGED" else None)
+
+
+def check_with_peer(runs: list[dict], gap: float = 1e-3) -> None:
+    """Start the NLP peer from every run of :func:`guess_runs` more than ``gap`` below
+    Betts's latitude, and record where IPOPT ends (``run["ipopt_from_deg"]``)."""
+    peer = _peer_module()
+    for r in runs:
+        ref = BETTS[r["limit"]]["latitude_deg"]
+        if float(r["sol"]["phi"][-1]) / DEG < ref * (1 - gap):
+            res = peer.peer_from(r["sol"], r["limit"])
+            r["ipopt_from_deg"] = res["latitude_deg"] if res["success"] else None
+
+
 def _guess_lines(runs: list[dict], seed: int) -> list[str]:
     lines = []
     for limit in CASES:
@@ -102,19 +127,34 @@ def _guess_lines(runs: list[dict], seed: int) -> list[str]:
                   f"0.1 % of Betts's final latitude; iterations {its[0]}-{its[-1]} (median "
                   f"{its[len(its) // 2]}).", "",
                   "| guess: alpha, bank [deg] | status | iterations | solve [s] | final "
-                  "latitude [deg] | gap | t_f [s] |", "|---|---|---:|---:|---:|---:|---:|"]
+                  "latitude [deg] | gap | t_f [s] | restarted from it [deg] | IPOPT from it "
+                  "[deg] |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
         for r, g in zip(rs, gaps):
             sol = r["sol"]
             lines.append(f"| {r['alpha_deg']:.1f}, {r['sigma_deg']:.1f} | {sol.status.name} | "
                          f"{sol.iterations} | {sol.timing['total_s']:.2f} | "
                          f"{float(sol['phi'][-1]) / DEG:.4f} | {100 * g:+.3f} % | "
-                         f"{sol.tf:.2f} |")
+                         f"{sol.tf:.2f} | {_cell(r, 'restart_deg')} | "
+                         f"{_cell(r, 'ipopt_from_deg')} |")
     return ["", "## From other initial guesses", "",
             f"Both cases at N = 100 from the same "
             f"{sum(r['limit'] == runs[0]['limit'] for r in runs)} constant-control "
             "guesses (`guess_runs` in `problems/shuttle/make_docs.py`: the guess of "
             "`shuttle_guess()` at random angles, the angle of attack uniform in 5-40 deg and "
-            f"the bank in -85 to -5 deg, seed {seed}), defaults otherwise."] + lines
+            f"the bank in -85 to -5 deg, seed {seed}), defaults otherwise. Every run more "
+            "than 0.1 % below Betts is checked twice: *restarted from it*, scvx_reentry "
+            "solved again from that solution on the same grid without the grid continuation, "
+            "so with fresh quasi-Newton blocks; *IPOPT from it* (with `--peer`), the NLP peer "
+            "(`benchmarks/nlp_shuttle.py`, 99 intervals) started from it. If both stay "
+            "there, the point is a local optimum; if they move on, the stopping test passed "
+            "early, on a quasi-Newton model stiffer than the problem, which predicted less of "
+            "the remaining gain than there was (docs/algorithm.md, section 9, *Stopping on "
+            "the Newton decrement*)."] + lines
+
+
+def _cell(r: dict, key: str) -> str:
+    value = r.get(key, "-")
+    return "failed" if value is None else (value if isinstance(value, str) else f"{value:.4f}")
 
 
 def _label(limit) -> str:
@@ -181,15 +221,21 @@ def write_figure(records: list[dict], path: Path, nodes: int) -> None:
     plt.close(fig)
 
 
-def peer_rows(nodes: int = 100, repeats: int = 3) -> list[str]:
-    """The table rows of ``benchmarks/shuttle_peer.py`` (scvx_reentry and CasADi + IPOPT on
-    both cases), run here."""
+def _peer_module():
+    """``benchmarks/shuttle_peer.py``, imported from its path (a script, not a package)."""
     import importlib.util
 
     path = Path(__file__).resolve().parents[2] / "benchmarks" / "shuttle_peer.py"
     spec = importlib.util.spec_from_file_location("shuttle_peer", path)
     peer = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(peer)
+    return peer
+
+
+def peer_rows(nodes: int = 100, repeats: int = 3) -> list[str]:
+    """The table rows of ``benchmarks/shuttle_peer.py`` (scvx_reentry and CasADi + IPOPT on
+    both cases), run here."""
+    peer = _peer_module()
     rows = []
     for limit in CASES:
         rows.append(peer.row(limit, "scvx_reentry", peer.scvx_runs(limit, nodes, repeats)))
@@ -311,6 +357,10 @@ def main(argv=None) -> int:
     records = run(args.nodes)
     peer = peer_rows() if args.peer else None
     guesses = guess_runs(args.guesses, args.seed) if args.guesses else None
+    if guesses:
+        restart_low_runs(guesses)
+        if args.peer:
+            check_with_peer(guesses)
     old_bound = [old_bound_run()]
     figure_nodes = 100 if 100 in args.nodes else args.nodes[-1]
     write_figure(records, out / FIGURE, figure_nodes)

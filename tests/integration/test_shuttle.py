@@ -101,6 +101,11 @@ def test_guess_runs_and_their_section(tmp_path):
     text = "\n".join(make_docs._guess_lines(runs, 1))
     assert "**no heat limit**: 1 of 1 CONVERGED" in text and "seed 1" in text
     assert "from the same 1 constant-control guesses" in text
+    make_docs.restart_low_runs(runs)  # within 0.1 % of Betts on 50 nodes: not restarted
+    assert "restart_deg" not in runs[0]
+    runs[0]["restart_deg"], runs[0]["ipopt_from_deg"] = 30.62294, None
+    row = make_docs._guess_lines(runs, 1)[-1]
+    assert row.endswith("| 30.6229 | failed |")
 
 
 def test_a_nan_between_the_nodes_is_a_rejected_step():
