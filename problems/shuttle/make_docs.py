@@ -73,7 +73,9 @@ def old_bound_run(nodes: int = 100) -> dict:
 def guess_runs(count: int, seed: int, limits=CASES, nodes: int = 100) -> list[dict]:
     """Both cases from ``count`` constant-control guesses (``reentry.constant_control_guess``
     at an angle of attack uniform in [5, 40] deg and a bank uniform in [-85, -5] deg, drawn
-    with ``numpy.random.default_rng(seed)``, the same for both cases): one record each."""
+    with ``numpy.random.default_rng(seed)``, the same for both cases), each solved with the
+    defaults (``sol``) and with ``confirm_convergence=True`` (``confirmed``): one record
+    each."""
     rng = np.random.default_rng(seed)
     angles = [(rng.uniform(5.0, 40.0), rng.uniform(-85.0, -5.0)) for _ in range(count)]
     out = []
@@ -84,7 +86,9 @@ def guess_runs(count: int, seed: int, limits=CASES, nodes: int = 100) -> list[di
                 VEHICLE, alpha=alpha * DEG, sigma=sigma * DEG, entry=ENTRY, terminal=TERMINAL,
                 atmosphere=ATMOSPHERE, gravity=GRAVITY)
             sol = solve(model, nodes=nodes, guess=guess)
-            out.append(dict(limit=limit, alpha_deg=alpha, sigma_deg=sigma, sol=sol))
+            confirmed = solve(model, nodes=nodes, guess=guess, confirm_convergence=True)
+            out.append(dict(limit=limit, alpha_deg=alpha, sigma_deg=sigma, sol=sol,
+                            confirmed=confirmed))
     return out
 
 
@@ -123,19 +127,28 @@ def _guess_lines(runs: list[dict], seed: int) -> list[str]:
         ok = [r["sol"].status.name == "CONVERGED" for r in rs]
         close = sum(o and abs(g) <= 1e-3 for o, g in zip(ok, gaps))
         its = sorted(r["sol"].iterations for r in rs)
+        conf = [r["confirmed"] for r in rs]
+        conf_close = sum(c.status.name == "CONVERGED" and abs(
+            float(c["phi"][-1]) / DEG / ref["latitude_deg"] - 1) <= 1e-3 for c in conf)
         lines += ["", f"**{_label(limit)}**: {sum(ok)} of {len(rs)} CONVERGED, {close} within "
                   f"0.1 % of Betts's final latitude; iterations {its[0]}-{its[-1]} (median "
-                  f"{its[len(its) // 2]}).", "",
+                  f"{its[len(its) // 2]}, {sum(its)} in all). With `confirm_convergence`: "
+                  f"{sum(c.status.name == 'CONVERGED' for c in conf)} CONVERGED, "
+                  f"{conf_close} within 0.1 %, {sum(c.iterations for c in conf)} iterations "
+                  "in all.", "",
                   "| guess: alpha, bank [deg] | status | iterations | solve [s] | final "
                   "latitude [deg] | gap | t_f [s] | restarted from it [deg] | IPOPT from it "
-                  "[deg] |", "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+                  "[deg] | with `confirm_convergence`: iterations, final latitude [deg] |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
         for r, g in zip(rs, gaps):
-            sol = r["sol"]
+            sol, c = r["sol"], r["confirmed"]
             lines.append(f"| {r['alpha_deg']:.1f}, {r['sigma_deg']:.1f} | {sol.status.name} | "
                          f"{sol.iterations} | {sol.timing['total_s']:.2f} | "
                          f"{float(sol['phi'][-1]) / DEG:.4f} | {100 * g:+.3f} % | "
                          f"{sol.tf:.2f} | {_cell(r, 'restart_deg')} | "
-                         f"{_cell(r, 'ipopt_from_deg')} |")
+                         f"{_cell(r, 'ipopt_from_deg')} | {c.iterations}, "
+                         f"{float(c['phi'][-1]) / DEG:.4f}"
+                         f"{'' if c.status.name == 'CONVERGED' else ' ' + c.status.name} |")
     return ["", "## From other initial guesses", "",
             f"Both cases at N = 100 from the same "
             f"{sum(r['limit'] == runs[0]['limit'] for r in runs)} constant-control "
@@ -149,7 +162,10 @@ def _guess_lines(runs: list[dict], seed: int) -> list[str]:
             "there, the point is a local optimum; if they move on, the stopping test passed "
             "early, on a quasi-Newton model stiffer than the problem, which predicted less of "
             "the remaining gain than there was (docs/algorithm.md, section 9, *Stopping on "
-            "the Newton decrement*)."] + lines
+            "the Newton decrement*). The last column solves every guess again with "
+            "`Options.confirm_convergence`, which makes that restart part of the solve: when "
+            "the stopping test first passes on the last grid, the quasi-Newton blocks start "
+            "again and the solve goes on to the next pass."] + lines
 
 
 def _cell(r: dict, key: str) -> str:

@@ -279,6 +279,7 @@ class _Loop:
             self.w_state = np.array(penalty["w_state"], float)
             self.infeasible_measure = penalty["infeasible_measure"]
         self.resets = 0  # trust-region resets so far
+        self.confirmed = False  # Options.confirm_convergence: the blocks were restarted
         self.pinned = 0  # accepted steps in a row at radius_min
         self.cost_passes = 0  # iterations in a row whose step passed the cost test
         self.filter = Filter()  # the points f-type steps left (trust_region.Filter)
@@ -505,6 +506,18 @@ class _Loop:
                 if not bad and (small or stalled or collapsed):
                     feasible = (vmax <= opts.tol_virtual and smax <= opts.tol_buffer
                                 and defect <= opts.tol_defect and violation <= opts.tol_buffer)
+                    if feasible and small and opts.confirm_convergence and not self.confirmed:
+                        # the test passed on curvature learnt along the whole path, which
+                        # can have grown stiff enough to hide the remaining gain: start it
+                        # again from B0 and go on; the next pass ends the solve
+                        self.confirmed = True
+                        self.bfgs.reset()
+                        self.cost_passes = 0
+                        self._say("      stopping test passed: confirming with the "
+                                  "quasi-Newton blocks started again")
+                        self.ref, lin, J_ref, ref_res = cand, lin_c, J_c, res
+                        radius = new_radius if accepted else radius
+                        continue
                     if feasible and small:
                         self.ref, lin = cand, lin_c
                         return self._finish(Status.CONVERGED, f"converged in {it} iterations",

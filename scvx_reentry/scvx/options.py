@@ -90,6 +90,16 @@ class Options:
         short: with 1, the brachistochrone with a linear wall (docs/quickstart.md,
         section 5) stops 3e-4 s above its optimum; with 2 it reaches it, for 4 % more
         iterations on the seed study (docs/algorithm.md, section 9).
+    confirm_convergence : bool
+        When the stopping test first passes on the last grid, start the quasi-Newton
+        blocks again from their initial matrix and go on; the solve ends the next time
+        the test passes. BFGS blocks that have grown much stiffer than the problem make
+        the steps and their predicted gains tiny, and the test then passes short of a
+        stationary point: the Space Shuttle with its heat limit from one of ten random
+        guesses ended CONVERGED 0.38 % below Betts's latitude, where IPOPT, or scvx
+        restarted from it, goes on to the optimum (docs/shuttle.md, which also gives
+        these ten runs with this option). Each solve that uses it costs a few more
+        iterations. Off by default (docs/algorithm.md, section 9).
     tol_cost_coarse : float
         ``tol_cost`` on every grid of a grid continuation but the last (the larger of
         the two). A coarse grid only starts the next one, whose optimum differs from its
@@ -277,6 +287,7 @@ class Options:
     tol_step: float = 1e-7
     tol_cost: float = 1e-6
     cost_test_passes: int = 1
+    confirm_convergence: bool = False
     tol_cost_coarse: float = 1e-4
     tol_virtual: float = 1e-6
     tol_buffer: float = 1e-6
@@ -411,14 +422,15 @@ class Options:
         """The options of the coarse grids of a grid continuation: ``tol_cost_coarse``
         (if looser than ``tol_cost``) and ``coarse_substeps`` (if fewer than ``substeps``),
         with the path points inside the intervals limited to the coarse substeps and to
-        ``coarse_path_points``."""
+        ``coarse_path_points``, and no ``confirm_convergence`` (a coarse grid only starts
+        the next)."""
         S = self.substeps if self.coarse_substeps is None else min(self.coarse_substeps,
                                                                    self.substeps)
         points = min(self.interior_points, S - 1)
         if self.coarse_path_points is not None:
             points = min(points, self.coarse_path_points)
         return self.replace(tol_cost=max(self.tol_cost, self.tol_cost_coarse), substeps=S,
-                            path_points_per_interval=points)
+                            path_points_per_interval=points, confirm_convergence=False)
 
     def replace(self, **changes) -> "Options":
         """A copy with some options changed (validated)."""

@@ -14,6 +14,7 @@ import pytest
 import scvx_reentry as sr
 from problems import shuttle
 from problems.shuttle import BETTS, HEAT_LIMIT, shuttle_guess, shuttle_model
+from scvx_reentry import reentry
 
 DEG = np.pi / 180.0
 
@@ -105,7 +106,9 @@ def test_guess_runs_and_their_section(tmp_path):
     assert "restart_deg" not in runs[0]
     runs[0]["restart_deg"], runs[0]["ipopt_from_deg"] = 30.62294, None
     row = make_docs._guess_lines(runs, 1)[-1]
-    assert row.endswith("| 30.6229 | failed |")
+    c = runs[0]["confirmed"]
+    assert row.endswith(f"| 30.6229 | failed | {c.iterations}, {c['phi'][-1] / DEG:.4f} |")
+    assert c.status is sr.Status.CONVERGED and c.iterations > runs[0]["sol"].iterations
 
 
 def test_a_nan_between_the_nodes_is_a_rejected_step():
@@ -118,3 +121,20 @@ def test_a_nan_between_the_nodes_is_a_rejected_step():
     assert sol.status is sr.Status.CONVERGED, sol.message
     assert all(np.isfinite(r.penalized_cost) for r in sol.history if r.accepted)
     assert sol["phi"][-1] / DEG == pytest.approx(32.2, abs=0.02)
+
+
+def test_confirm_convergence_reaches_betts_where_the_default_stops_short():
+    # the 6th guess of make_docs.guess_runs(10, seed=1): with the defaults the heat-limited
+    # solve ends CONVERGED 0.38 % below Betts, on quasi-Newton blocks grown stiff
+    rng = np.random.default_rng(1)
+    alpha, sigma = [(rng.uniform(5.0, 40.0), rng.uniform(-85.0, -5.0)) for _ in range(10)][5]
+    guess = reentry.constant_control_guess(
+        shuttle.VEHICLE, alpha=alpha * DEG, sigma=sigma * DEG, entry=shuttle.ENTRY,
+        terminal=shuttle.TERMINAL, atmosphere=shuttle.ATMOSPHERE, gravity=shuttle.GRAVITY)
+    model = shuttle_model(HEAT_LIMIT)
+    short = sr.solve(model, nodes=100, guess=guess)
+    assert short.status is sr.Status.CONVERGED
+    assert short["phi"][-1] / DEG < BETTS[HEAT_LIMIT]["latitude_deg"] * (1 - 2e-3)
+    sol = sr.solve(model, nodes=100, guess=guess, confirm_convergence=True)
+    assert sol.status is sr.Status.CONVERGED, sol.message
+    assert sol["phi"][-1] / DEG == pytest.approx(BETTS[HEAT_LIMIT]["latitude_deg"], rel=2e-4)

@@ -384,3 +384,19 @@ def test_bfgs_damping_sets_the_curvature_kept_along_a_step_with_too_little(dampi
 def test_bfgs_damping_must_lie_strictly_between_0_and_1(bad):
     with pytest.raises(OptionsError, match="bfgs_damping"):
         Options(bfgs_damping=bad)
+
+
+def test_confirm_convergence_restarts_the_blocks_once_on_the_last_grid():
+    from problems.brachistochrone import brachistochrone
+
+    plain = sr.solve(brachistochrone(), nodes=101)
+    confirmed = sr.solve(brachistochrone(), nodes=101, confirm_convergence=True)
+    assert plain.status is confirmed.status is sr.Status.CONVERGED
+    # the coarse grid is not confirmed: its iterations are the same
+    coarse = [r.nodes for r in plain.history].count(51)
+    assert [r.nodes for r in confirmed.history].count(51) == coarse
+    assert confirmed.iterations > plain.iterations
+    assert confirmed.tf == pytest.approx(plain.tf, rel=1e-5)
+    assert Options(confirm_convergence=True).coarse_grid().confirm_convergence is False
+    with pytest.raises(OptionsError, match="confirm_convergence"):
+        Options(confirm_convergence="yes")
