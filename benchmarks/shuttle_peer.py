@@ -24,11 +24,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from problems.shuttle import BETTS, GRAVITY, HEAT_LIMIT, shuttle_guess, shuttle_model  # noqa: E402
+from problems.shuttle import (BETTS, DEG, FT, GRAVITY, HEAT_LIMIT, shuttle_guess,  # noqa: E402
+                              shuttle_model)
 from scvx_reentry import solve  # noqa: E402
-
-FT = 0.3048
-DEG = np.pi / 180.0
 
 
 def peer_guess(guess) -> tuple:

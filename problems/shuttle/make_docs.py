@@ -7,10 +7,13 @@ Solves the Space Shuttle's maximum-crossrange reentry (``problems.shuttle``) wit
 with Betts's heat-rate limit, on each grid, from ``shuttle_guess()`` with the library's
 default options, re-integrates every solution (``Solution.verify``), and writes the page:
 every number on it comes from this run or from Betts (2010), ``problems.shuttle.BETTS``,
-labelled as such. It also solves both cases at N = 100 from ``--guesses`` random
-constant-control guesses (seeded). With ``--peer`` (the ``bench`` extra) the page also
-compares both cases at N = 100 with an NLP peer, CasADi + IPOPT
-(``benchmarks/shuttle_peer.py``).
+labelled as such. It also solves the heat-limited case with fewer path points and with
+the longitude bound the library once declared, and both cases at N = 100 from
+``--guesses`` random constant-control guesses (seeded), with the defaults and with
+``confirm_convergence``; a run that ends more than 0.1 % below Betts is solved again from
+its own solution. With ``--peer`` (the ``bench`` extra) the page also compares both cases
+at N = 100 with an NLP peer, CasADi + IPOPT (``benchmarks/shuttle_peer.py``), and starts
+it from those low runs.
 """
 
 from __future__ import annotations
@@ -29,14 +32,12 @@ from scvx_reentry import reentry, solve
 from scvx_reentry.transcription import compiled
 
 from ..rizvi2012.make_docs import _git, _versions
-from . import (ATMOSPHERE, BETTS, ENTRY, GRAVITY, GUESS_SIGMA, HEAT_LIMIT, TERMINAL, VEHICLE,
-               heat_rate, shuttle_guess, shuttle_model)
+from . import (ATMOSPHERE, BETTS, DEG, ENTRY, FT, GRAVITY, GUESS_SIGMA, HEAT_LIMIT, TERMINAL,
+               VEHICLE, heat_rate, shuttle_guess, shuttle_model)
 
 __all__ = ["main", "run", "guess_runs", "restart_low_runs", "check_with_peer", "old_bound_run",
            "peer_rows", "write_page"]
 
-DEG = np.pi / 180.0
-FT = 0.3048
 FIGURE = Path("figures") / "shuttle" / "trajectory.png"
 CASES = (None, HEAT_LIMIT)  # heat limits, BTU/ft^2/s
 
