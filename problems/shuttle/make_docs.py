@@ -10,10 +10,10 @@ every number on it comes from this run or from Betts (2010), ``problems.shuttle.
 labelled as such. It also solves the heat-limited case with fewer path points and with
 the longitude bound the library once declared, and both cases at N = 100 from
 ``--guesses`` random constant-control guesses (seeded), with the defaults and with
-``confirm_convergence``; a run that ends more than 0.1 % below Betts is solved again from
-its own solution. With ``--peer`` (the ``bench`` extra) the page also compares both cases
-at N = 100 with an NLP peer, CasADi + IPOPT (``benchmarks/shuttle_peer.py``), and starts
-it from those low runs.
+``confirm_convergence`` (a run that ends more than 0.1 % below Betts is solved again from
+its own solution), and sweeps the heat limit by ``solve_continuation``. With ``--peer``
+(the ``bench`` extra) the page also compares both cases at N = 100 with an NLP peer,
+CasADi + IPOPT (``benchmarks/shuttle_peer.py``), and starts it from those low runs.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from scvx_reentry import reentry, solve
+from scvx_reentry import reentry, solve, solve_continuation
 from scvx_reentry.transcription import compiled
 
 from ..rizvi2012.make_docs import _git, _versions
@@ -36,7 +36,7 @@ from . import (ATMOSPHERE, BETTS, DEG, ENTRY, FT, GRAVITY, GUESS_SIGMA, HEAT_LIM
                VEHICLE, heat_rate, shuttle_guess, shuttle_model)
 
 __all__ = ["main", "run", "guess_runs", "restart_low_runs", "check_with_peer", "old_bound_run",
-           "peer_rows", "write_page"]
+           "sweep_run", "peer_rows", "write_page"]
 
 FIGURE = Path("figures") / "shuttle" / "trajectory.png"
 CASES = (None, HEAT_LIMIT)  # heat limits, BTU/ft^2/s
@@ -58,6 +58,32 @@ def run(nodes, limits=CASES, points=(1, 0)) -> list[dict]:
         out.append(dict(limit=limit, nodes=N, points=p, sol=sol, verification=sol.verify(),
                         wall_s=wall))
     return out
+
+
+SWEEP = (100.0, 80.0, 70.0, 60.0, 50.0, 40.0)  # heat limits of the sweep, BTU/ft^2/s
+
+
+def sweep_run(limits=SWEEP, nodes: int = 100) -> list:
+    """``solve_continuation`` along the heat limit ``q_max`` from ``shuttle_guess()``:
+    the solutions, one per limit, each started from the one before."""
+    return solve_continuation(shuttle_model(limits[0]), "q_max", list(limits),
+                              guess=shuttle_guess(), nodes=nodes)
+
+
+def _sweep_lines(limits, sols) -> list[str]:
+    lines = ["", "## A sweep of the heat limit", "",
+             f"`scvx_reentry.solve_continuation(shuttle_model(), \"q_max\", "
+             f"{[float(q) for q in limits]}, guess=shuttle_guess(), nodes=100)` "
+             "(`sweep_run`): each limit solved from the solution of the one before, the first "
+             "from the guess.", "",
+             "| q_max [BTU/ft^2/s] | status | iterations | solve [s] | final latitude [deg] | "
+             "t_f [s] | bounds reached |", "|---:|---|---:|---:|---:|---:|---|"]
+    for q, sol in zip(limits, sols):
+        bounds = "; ".join(e["summary"] for e in sol.active_bounds()) or "none"
+        lines.append(f"| {q:g} | {sol.status.name} | {sol.iterations} | "
+                     f"{sol.timing['total_s']:.2f} | {float(sol['phi'][-1]) / DEG:.4f} | "
+                     f"{sol.tf:.2f} | {bounds} |")
+    return lines
 
 
 def old_bound_run(nodes: int = 100) -> dict:
@@ -263,7 +289,7 @@ def peer_rows(nodes: int = 100, repeats: int = 3) -> list[str]:
 def write_page(records: list[dict], out: Path, command: str, started: str, wall: float,
                git: str, figure_nodes: int, peer: list[str] | None = None,
                guesses: list[dict] | None = None, seed: int = 0,
-               old_bound: list[dict] | None = None) -> Path:
+               old_bound: list[dict] | None = None, sweep: list | None = None) -> Path:
     """docs/shuttle.md from the records of :func:`run` (and the rows of :func:`peer_rows`,
     the records of :func:`guess_runs` drawn with ``seed``, the record of
     :func:`old_bound_run`)."""
@@ -333,6 +359,8 @@ def write_page(records: list[dict], out: Path, command: str, started: str, wall:
             "|---|---|---|---:|---:|---:|---:|---:|---:|", *peer]
     if guesses:
         lines += _guess_lines(guesses, seed)
+    if sweep:
+        lines += _sweep_lines(SWEEP, sweep)
     lines += [
         "", f"![trajectories at N = {figure_nodes}]({FIGURE.as_posix()})", "",
         "## A bound that the library declared, found by this problem", "",
@@ -379,12 +407,13 @@ def main(argv=None) -> int:
         if args.peer:
             check_with_peer(guesses)
     old_bound = [old_bound_run()]
+    sweep = sweep_run()
     figure_nodes = 100 if 100 in args.nodes else args.nodes[-1]
     write_figure(records, out / FIGURE, figure_nodes)
     command = "python -m problems.shuttle.make_docs " + " ".join(
         a for a in (sys.argv[1:] if argv is None else argv))
     path = write_page(records, out, command.strip(), started, time.perf_counter() - t0, git,
-                      figure_nodes, peer, guesses, args.seed, old_bound)
+                      figure_nodes, peer, guesses, args.seed, old_bound, sweep)
     for line in [_row(r) for r in records] + (peer or []):
         print(line)
     print(f"wrote {path} and {out / FIGURE}")

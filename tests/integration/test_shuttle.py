@@ -138,3 +138,16 @@ def test_confirm_convergence_reaches_betts_where_the_default_stops_short():
     sol = sr.solve(model, nodes=100, guess=guess, confirm_convergence=True)
     assert sol.status is sr.Status.CONVERGED, sol.message
     assert sol["phi"][-1] / DEG == pytest.approx(BETTS[HEAT_LIMIT]["latitude_deg"], rel=2e-4)
+
+
+def test_sweep_of_the_heat_limit():
+    from problems.shuttle import make_docs
+
+    limits = (80.0, 70.0)
+    sols = make_docs.sweep_run(limits, nodes=50)
+    assert [s.status for s in sols] == [sr.Status.CONVERGED] * 2
+    # a tighter limit, a shorter crossrange; 70 on 50 nodes within 0.1 % of Betts
+    assert sols[0]["phi"][-1] > sols[1]["phi"][-1]
+    assert sols[1]["phi"][-1] / DEG == pytest.approx(BETTS[HEAT_LIMIT]["latitude_deg"], rel=1e-3)
+    lines = make_docs._sweep_lines(limits, sols)
+    assert lines[-1].startswith("| 70 | CONVERGED |") and lines[-1].endswith("| none |")
