@@ -72,7 +72,7 @@ def sweep_run(limits=SWEEP, nodes: int = 100) -> list:
 
 def _sweep_lines(limits, sols) -> list[str]:
     lines = ["", "## A sweep of the heat limit", "",
-             f"`scvx_reentry.solve_continuation(shuttle_model(), \"q_max\", "
+             f"`scvx_reentry.solve_continuation(shuttle_model({limits[0]:g}), \"q_max\", "
              f"{[float(q) for q in limits]}, guess=shuttle_guess(), nodes=100)` "
              "(`sweep_run`): each limit solved from the solution of the one before, the first "
              "from the guess.", "",
