@@ -26,10 +26,15 @@ from .physics import (EARTH_EXPONENTIAL, EARTH_GRAVITY, STAGNATION_HEATING,
                       point_mass_3dof_point, point_mass_3dof_point_jacobian)
 from .physics.vehicles import Vehicle
 
-__all__ = ["EntryConditions", "TerminalConditions", "add_point_mass_3dof", "reentry_model",
-           "constant_control_guess"]
+__all__ = ["EntryConditions", "TerminalConditions", "LONGITUDE_BOUNDS", "LATITUDE_BOUNDS",
+           "add_point_mass_3dof", "reentry_model", "constant_control_guess"]
 
 DEG = np.pi / 180.0
+
+#: Default domain of the longitude ``theta`` and the latitude ``phi`` (rad): two turns of
+#: longitude, the latitudes off the poles (where the equations are singular).
+LONGITUDE_BOUNDS = (-2 * np.pi, 2 * np.pi)
+LATITUDE_BOUNDS = (-89 * DEG, 89 * DEG)
 
 
 @dataclass(frozen=True)
@@ -59,8 +64,8 @@ def add_point_mass_3dof(model: Model, vehicle: Vehicle, *, entry: EntryCondition
                         gravity=EARTH_GRAVITY, h_max: float = 200e3, h_scale: float = 20e3,
                         alpha_bounds=(-10 * DEG, 50 * DEG),
                         sigma_bounds=(-90 * DEG, 90 * DEG),
-                        longitude_bounds=(-2 * np.pi, 2 * np.pi),
-                        latitude_bounds=(-89 * DEG, 89 * DEG)) -> dict:
+                        longitude_bounds=LONGITUDE_BOUNDS,
+                        latitude_bounds=LATITUDE_BOUNDS) -> dict:
     """Declare the states ``r, theta, phi, V, gamma, psi``, controls ``alpha, sigma`` and the
     dynamics of :func:`~scvx_reentry.physics.point_mass_3dof` on ``model``.
 
@@ -116,8 +121,8 @@ def reentry_model(vehicle: Vehicle, *, heat_rate_limit: float | None = None,
                   tf_bounds=(50.0, 4000.0), tf_guess: float = 800.0, objective="crossrange",
                   atmosphere=EARTH_EXPONENTIAL, gravity=EARTH_GRAVITY,
                   heating=STAGNATION_HEATING, objective_scale: float = 0.1,
-                  longitude_bounds=(-2 * np.pi, 2 * np.pi),
-                  latitude_bounds=(-89 * DEG, 89 * DEG),
+                  longitude_bounds=LONGITUDE_BOUNDS,
+                  latitude_bounds=LATITUDE_BOUNDS,
                   name: str | None = None) -> Model:
     """Maximum-crossrange (or -downrange) lifting reentry with q and heat-rate limits.
 

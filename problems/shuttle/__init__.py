@@ -104,7 +104,7 @@ def heat_rate(alpha, h, V):
 
 
 def shuttle_model(heat_limit: float | None = None, *,
-                  longitude_bounds=(-2 * np.pi, 2 * np.pi)) -> Model:
+                  longitude_bounds=reentry.LONGITUDE_BOUNDS) -> Model:
     """The maximum-crossrange problem, with the heat-rate limit ``heat_limit``
     (BTU/ft^2/s; None: none).
 

@@ -19,6 +19,7 @@ CasADi + IPOPT (``benchmarks/shuttle_peer.py``), and starts it from those low ru
 from __future__ import annotations
 
 import argparse
+from collections import Counter
 import datetime as _dt
 import os
 import platform
@@ -207,7 +208,8 @@ def _label(limit) -> str:
 def _row(r: dict) -> str:
     sol, v, ref = r["sol"], r["verification"], BETTS[r["limit"]]
     lat = float(sol["phi"][-1]) / DEG
-    grids = " + ".join(f"{k} on {n}" for n, k in _per_grid(sol))
+    grids = " + ".join(f"{k} on {n}"
+                       for n, k in sorted(Counter(rec.nodes for rec in sol.history).items()))
     # the constraint is q - q_max: the dense maximum of q is its maximum plus q_max
     dense_q = (f"{v.path['heat_rate']['max'] + sol.parameters['q_max']:.3f}"
                if "heat_rate" in v.path else "-")
@@ -219,13 +221,6 @@ def _row(r: dict) -> str:
             f"({grids}) | {sol.timing['total_s']:.2f} | {lat:.4f} | "
             f"{100 * (lat / ref['latitude_deg'] - 1):+.4f} % | {sol.tf:.2f} | "
             f"{100 * (sol.tf / ref['tf_s'] - 1):+.4f} % | {dense_q} | {errors} | {bounds} |")
-
-
-def _per_grid(sol) -> list[tuple[int, int]]:
-    counts: dict[int, int] = {}
-    for rec in sol.history:
-        counts[rec.nodes] = counts.get(rec.nodes, 0) + 1
-    return sorted(counts.items())
 
 
 def write_figure(records: list[dict], path: Path, nodes: int) -> None:
